@@ -1,0 +1,123 @@
+//! The camera: a pinhole or a thin lens, with a vertical field of view,
+//! looking from `position` at `look_at` with `up` roughly up.
+
+use crate::math::{Ray, Vec2, Vec3};
+use crate::sampling::concentric_disk;
+
+/// A perspective camera (pinhole when `aperture` is 0).
+#[derive(Debug, Clone)]
+pub struct Camera {
+    position: Vec3,
+    forward: Vec3,
+    right: Vec3,
+    up: Vec3,
+    /// tan(fov / 2).
+    tan_half: f32,
+    aspect: f32,
+    aperture: f32,
+    focus_distance: f32,
+    width: f32,
+    height: f32,
+}
+
+impl Camera {
+    /// A camera for an image of `width` x `height` pixels. The caller has
+    /// checked that `look_at` differs from `position` and `up` is not parallel
+    /// to the view direction.
+    #[must_use]
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        position: Vec3,
+        look_at: Vec3,
+        up: Vec3,
+        fov_degrees: f32,
+        aperture: f32,
+        focus_distance: f32,
+        width: u32,
+        height: u32,
+    ) -> Self {
+        let forward = (look_at - position).normalize();
+        let right = forward.cross(up).normalize();
+        let up = right.cross(forward);
+        Camera {
+            position,
+            forward,
+            right,
+            up,
+            tan_half: (fov_degrees.to_radians() * 0.5).tan(),
+            aspect: width as f32 / height as f32,
+            aperture,
+            focus_distance,
+            width: width as f32,
+            height: height as f32,
+        }
+    }
+
+    /// The eye point.
+    #[must_use]
+    pub fn position(&self) -> Vec3 {
+        self.position
+    }
+
+    /// The ray through continuous film position `film` (pixels, origin at the
+    /// top-left corner), with lens sample `lens` in [0,1)^2.
+    #[must_use]
+    pub fn ray(&self, film: Vec2, lens: Vec2) -> Ray {
+        let x = (2.0 * film.x / self.width - 1.0) * self.aspect * self.tan_half;
+        let y = (1.0 - 2.0 * film.y / self.height) * self.tan_half;
+        let d = self.forward + x * self.right + y * self.up;
+        if self.aperture <= 0.0 {
+            return Ray::new(self.position, d.normalize());
+        }
+        // Thin lens: every ray through the pixel meets on the focus plane.
+        let focus = self.position + d * self.focus_distance;
+        let l = concentric_disk(lens) * self.aperture;
+        let origin = self.position + l.x * self.right + l.y * self.up;
+        Ray::new(origin, (focus - origin).normalize())
+    }
+
+    /// Where the point `p` lands on the film (pixels), if in front of the
+    /// camera and inside the image. Used to splat photons as dots.
+    #[must_use]
+    pub fn project(&self, p: Vec3) -> Option<Vec2> {
+        let v = p - self.position;
+        let z = v.dot(self.forward);
+        if z <= 0.0 {
+            return None;
+        }
+        let x = v.dot(self.right) / (z * self.aspect * self.tan_half);
+        let y = v.dot(self.up) / (z * self.tan_half);
+        let film = Vec2::new((x + 1.0) * 0.5 * self.width, (1.0 - y) * 0.5 * self.height);
+        (film.x >= 0.0 && film.y >= 0.0 && film.x < self.width && film.y < self.height).then_some(film)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn centre_ray_looks_at_target_and_projection_inverts_it() {
+        let cam = Camera::new(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 40.0, 0.0, 5.0, 200, 100);
+        let r = cam.ray(Vec2::new(100.0, 50.0), Vec2::ZERO);
+        assert!((r.dir - -Vec3::Z).length() < 1e-6);
+        // The top edge of the image is fov/2 above the axis.
+        let top = cam.ray(Vec2::new(100.0, 0.0), Vec2::ZERO);
+        assert!((top.dir.angle_between(-Vec3::Z).to_degrees() - 20.0).abs() < 1e-3);
+        let p = r.at(3.0) + Vec3::new(0.3, 0.2, 0.0);
+        let film = cam.project(p).unwrap();
+        let back = cam.ray(film, Vec2::ZERO);
+        assert!(back.dir.cross((p - back.origin).normalize()).length() < 1e-5);
+    }
+
+    #[test]
+    fn thin_lens_rays_meet_on_the_focus_plane() {
+        let cam = Camera::new(Vec3::ZERO, -Vec3::Z, Vec3::Y, 40.0, 0.5, 4.0, 64, 64);
+        let film = Vec2::new(10.0, 20.0);
+        let a = cam.ray(film, Vec2::new(0.1, 0.9));
+        let b = cam.ray(film, Vec2::new(0.8, 0.3));
+        let pa = a.at(4.0 / -a.dir.z * 1.0);
+        let pb = b.at(4.0 / -b.dir.z);
+        assert!((pa.z - -4.0).abs() < 1e-4 && (pa - pb).length() < 1e-4);
+    }
+}

@@ -1,0 +1,60 @@
+//! Integrators: the reference path tracer ([`path`]) and, sharing its light
+//! sampling, the photon-map gather pass. This module holds what they share:
+//! next-event estimation with multiple importance sampling, and the ray
+//! counters every integrator reports.
+
+pub mod path;
+
+use crate::color::Rgb;
+use crate::material::Material;
+use crate::math::Vec3;
+use crate::sampling::{Rng, power_heuristic};
+use crate::scene::{Hit, Scene};
+
+/// Rays traced, for the report.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RayCount {
+    /// Primary rays.
+    pub camera: u64,
+    /// Every ray: primary, bounce and shadow.
+    pub total: u64,
+}
+
+impl std::ops::AddAssign for RayCount {
+    fn add_assign(&mut self, o: Self) {
+        self.camera += o.camera;
+        self.total += o.total;
+    }
+}
+
+/// Direct light at `hit` toward `wo` from one light chosen by power:
+/// a shadow ray, weighted against BSDF sampling by the power heuristic
+/// (delta lights take weight 1: BSDF sampling cannot find them).
+pub fn direct_light(scene: &Scene, hit: &Hit, wo: Vec3, mat: &Material, rng: &mut Rng, rays: &mut RayCount) -> Rgb {
+    let u_pick = rng.f32();
+    let u = rng.vec2();
+    let Some((i, pick)) = scene.pick_light(u_pick) else { return Rgb::ZERO };
+    let light = &scene.lights[i];
+    let Some(ls) = light.sample_li(&scene.light_context(), hit.p, u) else { return Rgb::ZERO };
+    let f = mat.eval(&hit.shading, wo, ls.wi);
+    if f == Rgb::ZERO {
+        return Rgb::ZERO;
+    }
+    rays.total += 1;
+    if scene.occluded(hit, ls.wi, ls.dist) {
+        return Rgb::ZERO;
+    }
+    let pdf = pick * ls.pdf;
+    let weight = if ls.delta { 1.0 } else { power_heuristic(pdf, mat.pdf(&hit.shading, wo, ls.wi)) };
+    f * ls.li * (ls.wi.dot(hit.shading.n).abs() * weight / pdf)
+}
+
+/// The MIS weight of emission found by BSDF sampling from `from` (with
+/// solid-angle density `bsdf_pdf`) on light `light`, at point `p` with
+/// normal `n` (ignored for the background).
+#[must_use]
+pub fn emission_weight(scene: &Scene, light: u32, from: Vec3, bsdf_pdf: f32, p: Vec3, n: Vec3) -> f32 {
+    let l = &scene.lights[light as usize];
+    let light_pdf = scene.light_pick_prob(light as usize) * l.pdf_li(&scene.light_context(), from, p, n);
+    power_heuristic(bsdf_pdf, light_pdf)
+}

@@ -1,0 +1,76 @@
+//! The reference path tracer: unbiased, and the ground truth every
+//! photon-map image is measured against.
+//!
+//! At each non-delta vertex, one shadow ray toward a light chosen by power
+//! (next-event estimation) and one BSDF-sampled continuation; emission that
+//! the continuation finds is weighted against the shadow ray by the power
+//! heuristic, so each light path is counted once. Delta lobes (mirror,
+//! glass) are followed exactly and see emission with full weight. After
+//! three bounces, Russian roulette by throughput. `max_depth` counts
+//! scattering events: a path with d events contributes for d <= max_depth.
+
+use super::{RayCount, direct_light, emission_weight};
+use crate::color::Rgb;
+use crate::material::Transport;
+use crate::math::{Ray, Vec3};
+use crate::sampling::Rng;
+use crate::scene::{Scene, spawn};
+
+/// Vertices after which Russian roulette starts.
+const ROULETTE_DEPTH: u32 = 3;
+
+/// Radiance arriving along `ray` (a camera ray).
+pub fn radiance(scene: &Scene, mut ray: Ray, rng: &mut Rng, rays: &mut RayCount) -> Rgb {
+    let mut l = Rgb::ZERO;
+    let mut beta = Rgb::ONE;
+    // Where the last non-delta scattering happened and its BSDF pdf; `None`
+    // after the camera or a delta lobe (then emission takes full weight).
+    let mut prev: Option<(Vec3, f32)> = None;
+    let mut depth = 0;
+    loop {
+        rays.total += 1;
+        let Some(hit) = scene.intersect(&ray) else {
+            if let Some(bg) = scene.background_light {
+                let w = prev.map_or(1.0, |(x, pdf)| emission_weight(scene, bg, x, pdf, Vec3::ZERO, Vec3::ZERO));
+                l += beta * scene.background * w;
+            }
+            break;
+        };
+        let le = scene.emitted(&hit);
+        if le != Rgb::ZERO {
+            let light = scene.shapes[hit.shape as usize].light;
+            let w = match (prev, light) {
+                (Some((x, pdf)), Some(li)) => emission_weight(scene, li, x, pdf, hit.p, hit.shading.ng),
+                _ => 1.0,
+            };
+            l += beta * le * w;
+        }
+        if depth == scene.render.max_depth {
+            break;
+        }
+        depth += 1;
+
+        let wo = -ray.dir;
+        let mat = scene.material(&hit);
+        if !mat.is_delta() {
+            l += beta * direct_light(scene, &hit, wo, mat, rng, rays);
+        }
+        let (u, u_lobe) = (rng.vec2(), rng.f32());
+        let Some(s) = mat.sample(&hit.shading, wo, u, u_lobe, Transport::Radiance) else { break };
+        beta *= s.weight;
+        prev = (!s.delta).then_some((hit.p, s.pdf));
+        ray = spawn(&hit, s.wi);
+
+        if depth >= ROULETTE_DEPTH {
+            let q = beta.max_element().min(1.0);
+            if rng.f32() >= q {
+                break;
+            }
+            beta /= q;
+        }
+        if beta == Rgb::ZERO {
+            break;
+        }
+    }
+    l
+}

@@ -1,0 +1,196 @@
+//! Lights: emissive shapes (area lights), point, spot and directional
+//! lights, and the uniform background. Each can be sampled toward a point
+//! (for shadow rays, `sample_li`) and reports its total power (to choose
+//! lights in proportion to it).
+
+use crate::color::{Rgb, luminance};
+use crate::math::{Vec2, Vec3};
+use crate::sampling;
+use crate::shape::Geometry;
+use std::f32::consts::PI;
+
+/// One light source.
+#[derive(Debug, Clone)]
+pub enum Light {
+    /// Shape `shape` emits radiance `emission` from its front side.
+    Area {
+        /// Index of the emitting shape.
+        shape: u32,
+        /// Emitted radiance.
+        emission: Rgb,
+    },
+    /// Isotropic point light of intensity `intensity` (W/sr).
+    Point {
+        /// Position.
+        position: Vec3,
+        /// Radiant intensity.
+        intensity: Rgb,
+    },
+    /// Point light limited to a cone with a smooth falloff.
+    Spot {
+        /// Position.
+        position: Vec3,
+        /// Unit cone axis.
+        axis: Vec3,
+        /// Radiant intensity on the axis.
+        intensity: Rgb,
+        /// Cosine of the cone's half-angle.
+        cos_total: f32,
+        /// Cosine of the half-angle where the falloff starts.
+        cos_start: f32,
+    },
+    /// Distant light travelling along `dir`.
+    Directional {
+        /// Unit direction of travel.
+        dir: Vec3,
+        /// Irradiance on a surface facing the light.
+        irradiance: Rgb,
+    },
+    /// Uniform environment of radiance `radiance`.
+    Background {
+        /// Radiance of every direction.
+        radiance: Rgb,
+    },
+}
+
+/// Light arriving at a point from a sampled point or direction of a light.
+#[derive(Debug, Clone, Copy)]
+pub struct LightSample {
+    /// Unit direction from the shaded point toward the light.
+    pub wi: Vec3,
+    /// Distance to the light point (infinite for distant lights).
+    pub dist: f32,
+    /// Incident radiance (area, background) or irradiance-like Li for delta
+    /// lights, before dividing by `pdf`.
+    pub li: Rgb,
+    /// Solid-angle density of the sample, or 1 for delta lights.
+    pub pdf: f32,
+    /// A point or directional light: no other strategy can find it.
+    pub delta: bool,
+}
+
+/// Scene-wide facts lights need: shapes (for area lights) and the bounding
+/// sphere (for distant lights).
+#[derive(Debug, Clone, Copy)]
+pub struct LightContext<'a> {
+    /// Every shape's geometry, indexed by shape.
+    pub shapes: &'a [Geometry],
+    /// Radius of the scene's bounding sphere.
+    pub scene_radius: f32,
+}
+
+impl Light {
+    /// Spot falloff: 1 inside the inner cone, 0 outside the outer, a smooth
+    /// step in cos theta between them.
+    #[must_use]
+    pub fn spot_falloff(cos: f32, cos_total: f32, cos_start: f32) -> f32 {
+        if cos >= cos_start {
+            1.0
+        } else if cos <= cos_total {
+            0.0
+        } else {
+            let t = (cos - cos_total) / (cos_start - cos_total);
+            t * t * (3.0 - 2.0 * t)
+        }
+    }
+
+    /// Total emitted power (W).
+    #[must_use]
+    pub fn power(&self, ctx: &LightContext) -> Rgb {
+        match self {
+            Light::Area { shape, emission } => PI * *emission * ctx.shapes[*shape as usize].area(),
+            Light::Point { intensity, .. } => 4.0 * PI * *intensity,
+            // The smooth step in cos theta integrates to one half of its
+            // width, so the power is exact.
+            Light::Spot { intensity, cos_total, cos_start, .. } => {
+                2.0 * PI * (1.0 - 0.5 * (cos_start + cos_total)) * *intensity
+            }
+            Light::Directional { irradiance, .. } => PI * ctx.scene_radius * ctx.scene_radius * *irradiance,
+            // Flux into the bounding sphere: pi L per unit area over 4 pi R^2.
+            Light::Background { radiance } => 4.0 * PI * PI * ctx.scene_radius * ctx.scene_radius * *radiance,
+        }
+    }
+
+    /// Scalar power used for choosing lights.
+    #[must_use]
+    pub fn selection_weight(&self, ctx: &LightContext) -> f32 {
+        luminance(self.power(ctx)).max(0.0)
+    }
+
+    /// Sample light arriving at point `x`.
+    #[must_use]
+    pub fn sample_li(&self, ctx: &LightContext, x: Vec3, u: Vec2) -> Option<LightSample> {
+        match self {
+            Light::Area { shape, emission } => {
+                let (sp, pdf) = ctx.shapes[*shape as usize].sample_toward(x, u)?;
+                let d = sp.p - x;
+                let dist = d.length();
+                let wi = d / dist;
+                // Emission leaves the front side only.
+                if sp.n.dot(wi) >= 0.0 || pdf <= 0.0 || !pdf.is_finite() {
+                    return None;
+                }
+                Some(LightSample { wi, dist, li: *emission, pdf, delta: false })
+            }
+            Light::Point { position, intensity } => {
+                let d = *position - x;
+                let dist2 = d.length_squared();
+                let dist = dist2.sqrt();
+                Some(LightSample { wi: d / dist, dist, li: *intensity / dist2, pdf: 1.0, delta: true })
+            }
+            Light::Spot { position, axis, intensity, cos_total, cos_start } => {
+                let d = *position - x;
+                let dist2 = d.length_squared();
+                let dist = dist2.sqrt();
+                let wi = d / dist;
+                let fall = Self::spot_falloff((-wi).dot(*axis), *cos_total, *cos_start);
+                (fall > 0.0).then(|| LightSample { wi, dist, li: *intensity * fall / dist2, pdf: 1.0, delta: true })
+            }
+            Light::Directional { dir, irradiance } => {
+                Some(LightSample { wi: -*dir, dist: f32::INFINITY, li: *irradiance, pdf: 1.0, delta: true })
+            }
+            Light::Background { radiance } => Some(LightSample {
+                wi: sampling::uniform_sphere(u),
+                dist: f32::INFINITY,
+                li: *radiance,
+                pdf: sampling::UNIFORM_SPHERE_PDF,
+                delta: false,
+            }),
+        }
+    }
+
+    /// Solid-angle density with which `sample_li` at `x` would pick the
+    /// direction reaching point `p` (normal `n`) on this light; for the
+    /// background, any direction.
+    #[must_use]
+    pub fn pdf_li(&self, ctx: &LightContext, x: Vec3, p: Vec3, n: Vec3) -> f32 {
+        match self {
+            Light::Area { shape, .. } => ctx.shapes[*shape as usize].pdf_toward(x, p, n),
+            Light::Background { .. } => sampling::UNIFORM_SPHERE_PDF,
+            _ => 0.0,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spot_power_matches_numerical_integral() {
+        let (ct, cs) = (30f32.to_radians().cos(), 25f32.to_radians().cos());
+        let light = Light::Spot { position: Vec3::ZERO, axis: Vec3::Z, intensity: Rgb::ONE, cos_total: ct, cos_start: cs };
+        let ctx = LightContext { shapes: &[], scene_radius: 1.0 };
+        // Midpoint rule over cos theta: 2 pi * integral of falloff d(cos).
+        let n = 100_000;
+        let integral: f64 = (0..n)
+            .map(|i| {
+                let c = -1.0 + 2.0 * (f64::from(i) + 0.5) / f64::from(n);
+                f64::from(Light::spot_falloff(c as f32, ct, cs)) * 2.0 / f64::from(n)
+            })
+            .sum::<f64>()
+            * 2.0
+            * std::f64::consts::PI;
+        assert!((f64::from(light.power(&ctx).x) - integral).abs() < 1e-4 * integral);
+    }
+}

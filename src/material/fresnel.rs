@@ -1,0 +1,64 @@
+//! Fresnel reflectance of a smooth dielectric interface (exact, unpolarised)
+//! and Snell refraction.
+
+use crate::math::Vec3;
+
+/// Fraction of unpolarised light reflected at an interface from index
+/// `eta_i` into index `eta_t`, for incidence cosine `cos_i` (>= 0). Returns
+/// 1 under total internal reflection.
+#[must_use]
+pub fn dielectric(cos_i: f32, eta_i: f32, eta_t: f32) -> f32 {
+    let cos_i = cos_i.clamp(0.0, 1.0);
+    let sin_t = eta_i / eta_t * (1.0 - cos_i * cos_i).max(0.0).sqrt();
+    if sin_t >= 1.0 {
+        return 1.0;
+    }
+    let cos_t = (1.0 - sin_t * sin_t).max(0.0).sqrt();
+    let rs = (eta_i * cos_i - eta_t * cos_t) / (eta_i * cos_i + eta_t * cos_t);
+    let rp = (eta_t * cos_i - eta_i * cos_t) / (eta_t * cos_i + eta_i * cos_t);
+    0.5 * (rs * rs + rp * rp)
+}
+
+/// Direction refracted from `wo` (pointing away from the surface, on the side
+/// of unit normal `n`) with relative index `eta = eta_i / eta_t`; `None` under
+/// total internal reflection.
+#[must_use]
+pub fn refract(wo: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
+    let cos_i = wo.dot(n);
+    let sin2_t = eta * eta * (1.0 - cos_i * cos_i).max(0.0);
+    if sin2_t >= 1.0 {
+        return None;
+    }
+    let cos_t = (1.0 - sin2_t).sqrt();
+    Some((-wo * eta + n * (eta * cos_i - cos_t)).normalize())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normal_incidence_and_limits() {
+        // ((n - 1) / (n + 1))^2 = 0.04 for glass at normal incidence.
+        assert!((dielectric(1.0, 1.0, 1.5) - 0.04).abs() < 1e-6);
+        assert!((dielectric(1.0, 1.5, 1.0) - 0.04).abs() < 1e-6);
+        assert!((dielectric(0.0, 1.0, 1.5) - 1.0).abs() < 1e-6, "grazing reflects all");
+        assert_eq!(dielectric(0.5, 1.5, 1.0), 1.0, "beyond the critical angle (41.8 deg)");
+        assert!(dielectric(0.8, 1.0, 1.0).abs() < 1e-7, "index-matched interface is invisible");
+        // Brewster's angle: the p-polarised part vanishes, so R = rs^2 / 2.
+        let theta_b = 1.5f32.atan();
+        let (ci, ct) = (theta_b.cos(), (std::f32::consts::FRAC_PI_2 - theta_b).cos());
+        let rs = (ci - 1.5 * ct) / (ci + 1.5 * ct);
+        assert!((dielectric(ci, 1.0, 1.5) - 0.5 * rs * rs).abs() < 1e-6);
+    }
+
+    #[test]
+    fn refraction_obeys_snell() {
+        let wo = Vec3::new(0.6, 0.0, 0.8);
+        let wt = refract(wo, Vec3::Z, 1.0 / 1.5).unwrap();
+        let sin_i = 0.6;
+        let sin_t = (1.0 - wt.z * wt.z).sqrt();
+        assert!((sin_i - 1.5 * sin_t).abs() < 1e-5 && wt.z < 0.0 && wt.x < 0.0);
+        assert!(refract(Vec3::new(0.8, 0.0, 0.6), Vec3::Z, 1.5).is_none(), "total internal reflection past 41.8 degrees");
+    }
+}

@@ -1,0 +1,86 @@
+//! The `--report FILE.json` document: one entry per rendered image with its
+//! settings, timings and counters, so runs can be compared and reproduced.
+
+use serde::Serialize;
+
+/// The whole report.
+#[derive(Debug, Clone, Serialize, Default)]
+pub struct Report {
+    /// One entry per image.
+    pub images: Vec<ImageReport>,
+}
+
+/// One rendered image.
+#[derive(Debug, Clone, Serialize)]
+pub struct ImageReport {
+    /// Scene file.
+    pub scene: String,
+    /// Integrator name.
+    pub integrator: String,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Samples per pixel.
+    pub spp: u32,
+    /// Seed.
+    pub seed: u64,
+    /// Worker threads.
+    pub threads: usize,
+    /// Files written.
+    pub outputs: Vec<String>,
+    /// Wall-clock seconds per phase.
+    pub seconds: Seconds,
+    /// Rays traced.
+    pub rays: Rays,
+    /// Samples dropped for being NaN or infinite.
+    pub dropped_samples: u64,
+    /// Photon maps.
+    pub photons: PhotonMaps,
+}
+
+/// Wall-clock seconds.
+#[derive(Debug, Clone, Copy, Serialize, Default)]
+pub struct Seconds {
+    /// Loading and building the scene.
+    pub load: f64,
+    /// The photon pass (0 for the path tracer).
+    pub photon_pass: f64,
+    /// The camera pass.
+    pub render: f64,
+    /// Everything, writing included.
+    pub total: f64,
+}
+
+/// Ray counts.
+#[derive(Debug, Clone, Copy, Serialize, Default)]
+pub struct Rays {
+    /// Primary rays.
+    pub camera: u64,
+    /// All rays.
+    pub total: u64,
+}
+
+/// The three photon maps.
+#[derive(Debug, Clone, Copy, Serialize, Default)]
+pub struct PhotonMaps {
+    /// Global map.
+    pub global: MapReport,
+    /// Caustic map.
+    pub caustic: MapReport,
+    /// Volume map.
+    pub volume: MapReport,
+}
+
+/// One photon map.
+#[derive(Debug, Clone, Copy, Serialize, Default)]
+pub struct MapReport {
+    /// Photons emitted.
+    pub emitted: u64,
+    /// Photons stored.
+    pub stored: u64,
+    /// Bytes of records plus tree.
+    pub bytes: u64,
+    /// Seconds to build the tree.
+    pub build_seconds: f64,
+}

@@ -1,0 +1,603 @@
+//! From scene file to [`Scene`]: parse (serde + toml), apply command-line
+//! overrides, validate every value, resolve names, load meshes, build the
+//! BVH.
+//!
+//! Every error names the scene file and, where the value has one, the line
+//! and column of the offending key: parse errors carry toml's span, and
+//! validation errors carry the key's path (`shapes[3].radius`), which is
+//! looked up in toml's spanned document tree.
+
+use super::desc::{CameraDesc, LightDesc, MaterialDesc, PhotonsDesc, RenderDesc, SceneDesc, ShapeDesc, V3};
+use super::{Filter, Gather, IntegratorKind, PhotonSettings, RenderSettings, Scene, Shape};
+use crate::accel::{Accel, Prim, PrimGeom};
+use crate::camera::Camera;
+use crate::color::Rgb;
+use crate::error::{Error, Location, Result};
+use crate::light::{Light, LightContext};
+use crate::material::{Dielectric, Diffuse, Material, Mirror};
+use crate::math::{Mat3, Mat4, Vec3};
+use crate::shape::{Geometry, Mesh, Quad, Sphere};
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+use toml::de::{DeTable, DeValue};
+
+/// Largest image the renderer agrees to allocate (pixels): 2^28, a 3 GiB film.
+pub const MAX_PIXELS: u64 = 1 << 28;
+
+/// Command-line settings that replace the scene file's.
+#[derive(Debug, Clone, Default)]
+pub struct Overrides {
+    /// `--width`.
+    pub width: Option<u32>,
+    /// `--height`.
+    pub height: Option<u32>,
+    /// `--spp`.
+    pub spp: Option<u32>,
+    /// `--integrator`.
+    pub integrator: Option<String>,
+    /// `--seed`.
+    pub seed: Option<u64>,
+    /// `--global-photons`.
+    pub global_photons: Option<u64>,
+    /// `--caustic-photons`.
+    pub caustic_photons: Option<u64>,
+    /// `--k`.
+    pub k: Option<u32>,
+}
+
+/// One step of a key path into the scene document.
+#[derive(Debug, Clone, Copy)]
+enum Key<'a> {
+    Name(&'a str),
+    Index(usize),
+}
+
+/// Validation context: the file, its text and spanned tree, for locating errors.
+struct Ctx<'a> {
+    file: &'a Path,
+    text: &'a str,
+    doc: Option<toml::Spanned<DeTable<'a>>>,
+    /// Keys of `[render]` / `[photons]` that came from the command line.
+    overridden: BTreeSet<&'static str>,
+}
+
+impl Ctx<'_> {
+    /// An error at the key `path`, located as precisely as the document allows.
+    fn err(&self, path: &[Key], msg: impl Into<String>) -> Error {
+        let msg = msg.into();
+        if let [Key::Name(table), Key::Name(key)] = path {
+            if (*table == "render" || *table == "photons") && self.overridden.contains(key) {
+                return Error::Usage(format!("--{}: {msg}", key.replace('_', "-")));
+            }
+        }
+        let at = self.doc.as_ref().and_then(|doc| locate(doc, path)).map(|o| Location::from_offset(self.text, o));
+        let key = path_string(path);
+        let msg = if key.is_empty() { msg } else { format!("{key}: {msg}") };
+        Error::Scene { file: self.file.to_path_buf(), at, msg }
+    }
+
+    fn finite(&self, path: &[Key], v: f32) -> Result<f32> {
+        if v.is_finite() { Ok(v) } else { Err(self.err(path, format!("must be a finite number, not {v}"))) }
+    }
+
+    fn positive(&self, path: &[Key], v: f32) -> Result<f32> {
+        if self.finite(path, v)? > 0.0 { Ok(v) } else { Err(self.err(path, format!("must be positive, not {v}"))) }
+    }
+
+    fn vec3(&self, path: &[Key], v: V3) -> Result<Vec3> {
+        for c in v {
+            self.finite(path, c)?;
+        }
+        Ok(Vec3::from(v))
+    }
+
+    fn direction(&self, path: &[Key], v: V3) -> Result<Vec3> {
+        self.vec3(path, v)?
+            .try_normalize()
+            .ok_or_else(|| self.err(path, "must be a non-zero vector"))
+    }
+
+    fn color(&self, path: &[Key], v: V3) -> Result<Rgb> {
+        let c = self.vec3(path, v)?;
+        if c.min_element() < 0.0 {
+            return Err(self.err(path, format!("colour components must be >= 0, not {v:?}")));
+        }
+        Ok(c)
+    }
+
+    fn reflectance(&self, path: &[Key], v: V3) -> Result<Rgb> {
+        let c = self.color(path, v)?;
+        if c.max_element() > 1.0 {
+            return Err(self.err(path, format!("a reflectance must be <= 1 per channel (energy conservation), not {v:?}")));
+        }
+        Ok(c)
+    }
+
+    fn one_of<T: Copy>(&self, path: &[Key], value: &str, options: &[(&str, T)], later: &[&str]) -> Result<T> {
+        if let Some((_, t)) = options.iter().find(|(name, _)| *name == value) {
+            return Ok(*t);
+        }
+        if later.contains(&value) {
+            return Err(self.err(path, format!("\"{value}\" is not supported yet")));
+        }
+        let names: Vec<String> = options.iter().map(|(n, _)| format!("\"{n}\"")).collect();
+        Err(self.err(path, format!("unknown value \"{value}\" (expected {})", names.join(", "))))
+    }
+}
+
+fn path_string(path: &[Key]) -> String {
+    let mut s = String::new();
+    for k in path {
+        match k {
+            Key::Name(n) if s.is_empty() => s.push_str(n),
+            Key::Name(n) => {
+                s.push('.');
+                s.push_str(n);
+            }
+            Key::Index(i) => s.push_str(&format!("[{i}]")),
+        }
+    }
+    s
+}
+
+/// Byte offset of the deepest part of `path` present in the document.
+fn locate(doc: &toml::Spanned<DeTable>, path: &[Key]) -> Option<usize> {
+    let mut best = None;
+    let mut table: Option<&DeTable> = Some(doc.get_ref());
+    let mut array: Option<&[toml::Spanned<DeValue>]> = None;
+    for k in path {
+        let value = match (k, table, array) {
+            (Key::Name(n), Some(t), _) => {
+                let Some((_key, value)) = t.get_key_value(*n) else { return best };
+                value
+            }
+            (Key::Index(i), _, Some(a)) => match a.get(*i) {
+                Some(v) => v,
+                None => return best,
+            },
+            _ => return best,
+        };
+        best = Some(value.span().start);
+        match value.get_ref() {
+            DeValue::Table(t) => (table, array) = (Some(t), None),
+            DeValue::Array(a) => (table, array) = (None, Some(a.as_ref())),
+            _ => (table, array) = (None, None),
+        }
+    }
+    best
+}
+
+/// Load, validate and build the scene at `path`.
+///
+/// # Errors
+/// Any problem with the file or what it names, with its location.
+pub fn load(path: &Path, overrides: &Overrides) -> Result<Scene> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Scene {
+        file: path.to_path_buf(),
+        at: None,
+        msg: format!("cannot read scene: {e}"),
+    })?;
+    parse(path, &text, overrides)
+}
+
+/// Build a scene from its text; `path` names it in errors and anchors
+/// relative file names.
+///
+/// # Errors
+/// Any problem with the text or the files it names.
+pub fn parse(path: &Path, text: &str, overrides: &Overrides) -> Result<Scene> {
+    let mut desc: SceneDesc = toml::from_str(text).map_err(|e| Error::Scene {
+        file: path.to_path_buf(),
+        at: e.span().map(|s| Location::from_offset(text, s.start)),
+        msg: e.message().trim().to_string(),
+    })?;
+    let overridden = apply_overrides(&mut desc, overrides);
+    let ctx = Ctx { file: path, text, doc: DeTable::parse(text).ok(), overridden };
+    build(&ctx, desc, path.parent().unwrap_or(Path::new(".")))
+}
+
+fn apply_overrides(desc: &mut SceneDesc, o: &Overrides) -> BTreeSet<&'static str> {
+    let mut keys = BTreeSet::new();
+    let mut set = |key: &'static str, present: bool| {
+        if present {
+            keys.insert(key);
+        }
+    };
+    set("width", o.width.is_some());
+    set("height", o.height.is_some());
+    set("spp", o.spp.is_some());
+    set("integrator", o.integrator.is_some());
+    set("seed", o.seed.is_some());
+    set("global", o.global_photons.is_some());
+    set("caustic", o.caustic_photons.is_some());
+    set("k", o.k.is_some());
+    let r = &mut desc.render;
+    r.width = o.width.unwrap_or(r.width);
+    r.height = o.height.unwrap_or(r.height);
+    r.spp = o.spp.unwrap_or(r.spp);
+    r.seed = o.seed.unwrap_or(r.seed);
+    if let Some(i) = &o.integrator {
+        r.integrator.clone_from(i);
+    }
+    let p = &mut desc.photons;
+    p.global = o.global_photons.unwrap_or(p.global);
+    p.caustic = o.caustic_photons.unwrap_or(p.caustic);
+    p.k = o.k.unwrap_or(p.k);
+    keys
+}
+
+fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Scene> {
+    let render = render_settings(ctx, &desc.render)?;
+    if let Some((name, _)) = desc.media.iter().next() {
+        return Err(ctx.err(&[Key::Name("media"), Key::Name(name)], "participating media are not supported yet"));
+    }
+    let materials_by_name = materials(ctx, &desc.materials)?;
+    let materials = material_list(ctx, &desc.materials)?;
+    if desc.shapes.is_empty() {
+        return Err(ctx.err(&[], "the scene has no [[shapes]]: at least one is required"));
+    }
+
+    let mut shapes = Vec::with_capacity(desc.shapes.len());
+    let mut geometry = Vec::with_capacity(desc.shapes.len());
+    let mut lights = Vec::new();
+    for (i, sd) in desc.shapes.iter().enumerate() {
+        let at = |key| [Key::Name("shapes"), Key::Index(i), Key::Name(key)];
+        let (material, emission, interior) = sd.common();
+        let material = *materials_by_name
+            .get(material)
+            .ok_or_else(|| ctx.err(&at("material"), format!("unknown material \"{material}\"")))?;
+        if interior.is_some() {
+            return Err(ctx.err(&at("interior"), "participating media are not supported yet"));
+        }
+        let emission = emission.map(|e| ctx.color(&at("emission"), e)).transpose()?.filter(|e| e.max_element() > 0.0);
+        let light = emission.map(|e| {
+            lights.push(Light::Area { shape: i as u32, emission: e });
+            (lights.len() - 1) as u32
+        });
+        geometry.push(shape_geometry(ctx, i, sd, dir)?);
+        shapes.push(Shape { material, emission, light });
+    }
+
+    let mut prims = Vec::new();
+    for (i, g) in geometry.iter().enumerate() {
+        push_prims(&mut prims, i as u32, g);
+    }
+    let bounds = bounds_of(&geometry);
+
+    for (i, ld) in desc.lights.iter().enumerate() {
+        lights.push(light(ctx, i, ld)?);
+    }
+    let background = ctx.color(&[Key::Name("render"), Key::Name("background")], desc.render.background)?;
+    let background_light = (background.max_element() > 0.0).then(|| {
+        lights.push(Light::Background { radiance: background });
+        (lights.len() - 1) as u32
+    });
+
+    let camera = camera(ctx, &desc.camera, &render)?;
+    let photons = photon_settings(ctx, &desc.photons, bounds)?;
+
+    let scene_radius = 0.5 * (bounds.1 - bounds.0).length();
+    let lctx = LightContext { shapes: &geometry, scene_radius };
+    let weights: Vec<f32> = lights.iter().map(|l| l.selection_weight(&lctx)).collect();
+    let light_cdf = cumulative(&weights);
+
+    Ok(Scene {
+        file: ctx.file.to_path_buf(),
+        render,
+        photons,
+        camera,
+        materials,
+        shapes,
+        geometry,
+        lights,
+        background_light,
+        background,
+        light_cdf,
+        bounds,
+        accel: Accel::build(prims),
+    })
+}
+
+/// Normalised running sums of `w` (empty if they sum to zero).
+fn cumulative(w: &[f32]) -> Vec<f32> {
+    let total: f64 = w.iter().map(|&x| f64::from(x)).sum();
+    if total <= 0.0 {
+        return Vec::new();
+    }
+    let mut acc = 0.0f64;
+    let mut cdf: Vec<f32> = w
+        .iter()
+        .map(|&x| {
+            acc += f64::from(x);
+            (acc / total) as f32
+        })
+        .collect();
+    if let Some(last) = cdf.last_mut() {
+        *last = 1.0;
+    }
+    cdf
+}
+
+fn render_settings(ctx: &Ctx, r: &RenderDesc) -> Result<RenderSettings> {
+    let at = |key| [Key::Name("render"), Key::Name(key)];
+    let integrator = ctx.one_of(
+        &at("integrator"),
+        &r.integrator,
+        &[("photon", IntegratorKind::Photon), ("path", IntegratorKind::Path)],
+        &["sppm", "bdpt", "radiosity"],
+    )?;
+    if r.width == 0 {
+        return Err(ctx.err(&at("width"), "must be at least 1"));
+    }
+    if r.height == 0 {
+        return Err(ctx.err(&at("height"), "must be at least 1"));
+    }
+    let pixels = u64::from(r.width) * u64::from(r.height);
+    if pixels > MAX_PIXELS {
+        return Err(ctx.err(
+            &at("width"),
+            format!("image of {} x {} pixels is too large to allocate (limit {MAX_PIXELS} pixels)", r.width, r.height),
+        ));
+    }
+    if r.spp == 0 {
+        return Err(ctx.err(&at("spp"), "must be at least 1"));
+    }
+    if r.medium.is_some() {
+        return Err(ctx.err(&at("medium"), "participating media are not supported yet"));
+    }
+    Ok(RenderSettings {
+        integrator,
+        width: r.width,
+        height: r.height,
+        spp: r.spp,
+        max_depth: r.max_depth,
+        seed: r.seed,
+        exposure: ctx.finite(&at("exposure"), r.exposure)?,
+    })
+}
+
+fn camera(ctx: &Ctx, c: &CameraDesc, r: &RenderSettings) -> Result<Camera> {
+    let at = |key| [Key::Name("camera"), Key::Name(key)];
+    let position = ctx.vec3(&at("position"), c.position)?;
+    let look_at = ctx.vec3(&at("look_at"), c.look_at)?;
+    let view = (look_at - position)
+        .try_normalize()
+        .ok_or_else(|| ctx.err(&at("look_at"), "must differ from the camera position"))?;
+    let up = ctx.direction(&at("up"), c.up)?;
+    if view.cross(up).length() < 1e-4 {
+        return Err(ctx.err(&at("up"), "must not be parallel to the view direction"));
+    }
+    let fov = ctx.finite(&at("fov"), c.fov)?;
+    if !(fov > 0.0 && fov < 180.0) {
+        return Err(ctx.err(&at("fov"), format!("must lie strictly between 0 and 180 degrees, not {fov}")));
+    }
+    let aperture = ctx.finite(&at("aperture"), c.aperture)?;
+    if aperture < 0.0 {
+        return Err(ctx.err(&at("aperture"), format!("must be >= 0, not {aperture}")));
+    }
+    let focus = match c.focus_distance {
+        Some(f) => ctx.positive(&at("focus_distance"), f)?,
+        None => (look_at - position).length(),
+    };
+    Ok(Camera::new(position, look_at, up, fov, aperture, focus, r.width, r.height))
+}
+
+fn photon_settings(ctx: &Ctx, p: &PhotonsDesc, bounds: (Vec3, Vec3)) -> Result<PhotonSettings> {
+    let at = |key| [Key::Name("photons"), Key::Name(key)];
+    if p.k == 0 {
+        return Err(ctx.err(&at("k"), "must be at least 1"));
+    }
+    let max_radius = match p.max_radius {
+        Some(r) => ctx.positive(&at("max_radius"), r)?,
+        None => 0.02 * (bounds.1 - bounds.0).length(),
+    };
+    let filter = ctx.one_of(
+        &at("filter"),
+        &p.filter,
+        &[("none", Filter::None), ("cone", Filter::Cone), ("gaussian", Filter::Gaussian)],
+        &[],
+    )?;
+    let gather = ctx.one_of(&at("gather"), &p.gather, &[("final", Gather::Final), ("direct", Gather::Direct)], &[])?;
+    if p.final_gather_rays == 0 {
+        return Err(ctx.err(&at("final_gather_rays"), "must be at least 1"));
+    }
+    Ok(PhotonSettings {
+        global: p.global,
+        caustic: p.caustic,
+        volume: p.volume,
+        k: p.k,
+        max_radius,
+        filter,
+        gather,
+        final_gather_rays: p.final_gather_rays,
+        precompute_irradiance: p.precompute_irradiance,
+    })
+}
+
+/// Material indices by name (in file order of the sorted map).
+fn materials(ctx: &Ctx, descs: &BTreeMap<String, MaterialDesc>) -> Result<BTreeMap<String, u32>> {
+    if descs.is_empty() {
+        return Err(ctx.err(&[], "the scene has no [materials.NAME]: at least one is required"));
+    }
+    Ok(descs.keys().enumerate().map(|(i, k)| (k.clone(), i as u32)).collect())
+}
+
+/// The materials, in the order of [`materials`]' indices.
+fn material_list(ctx: &Ctx, descs: &BTreeMap<String, MaterialDesc>) -> Result<Vec<Material>> {
+    descs
+        .iter()
+        .map(|(name, d)| {
+            let at = |key| [Key::Name("materials"), Key::Name(name.as_str()), Key::Name(key)];
+            Ok(match d {
+                MaterialDesc::Diffuse { albedo } => Material::Diffuse(Diffuse { albedo: ctx.reflectance(&at("albedo"), *albedo)? }),
+                MaterialDesc::Mirror { reflectance } => {
+                    Material::Mirror(Mirror { reflectance: ctx.reflectance(&at("reflectance"), *reflectance)? })
+                }
+                MaterialDesc::Dielectric { ior, tint } => Material::Dielectric(Dielectric {
+                    ior: ctx.positive(&at("ior"), *ior)?,
+                    tint: ctx.reflectance(&at("tint"), *tint)?,
+                }),
+                MaterialDesc::CookTorrance { .. }
+                | MaterialDesc::Ward { .. }
+                | MaterialDesc::Measured { .. }
+                | MaterialDesc::Subsurface { .. } => {
+                    let kind = match d {
+                        MaterialDesc::CookTorrance { .. } => "cook-torrance",
+                        MaterialDesc::Ward { .. } => "ward",
+                        MaterialDesc::Measured { .. } => "measured",
+                        _ => "subsurface",
+                    };
+                    return Err(ctx.err(&at("type"), format!("material type \"{kind}\" is not supported yet")));
+                }
+            })
+        })
+        .collect()
+}
+
+fn shape_geometry(ctx: &Ctx, i: usize, sd: &ShapeDesc, dir: &Path) -> Result<Geometry> {
+    let at = |key| [Key::Name("shapes"), Key::Index(i), Key::Name(key)];
+    Ok(match sd {
+        ShapeDesc::Sphere { center, radius, .. } => Geometry::Sphere(Sphere {
+            center: ctx.vec3(&at("center"), *center)?,
+            radius: ctx.positive(&at("radius"), *radius)?,
+        }),
+        ShapeDesc::Quad { origin, edge_u, edge_v, .. } => {
+            let o = ctx.vec3(&at("origin"), *origin)?;
+            let u = ctx.vec3(&at("edge_u"), *edge_u)?;
+            let v = ctx.vec3(&at("edge_v"), *edge_v)?;
+            Geometry::Quad(Quad::new(o, u, v).ok_or_else(|| {
+                ctx.err(&[Key::Name("shapes"), Key::Index(i)], "quad has zero area (edge_u and edge_v are parallel or zero)")
+            })?)
+        }
+        ShapeDesc::Mesh { file, scale, rotate, translate, .. } => {
+            let s = ctx.vec3(&at("scale"), scale.factors())?;
+            if s.abs().min_element() == 0.0 {
+                return Err(ctx.err(&at("scale"), "scale factors must be non-zero"));
+            }
+            let rot = match rotate {
+                Some(r) => {
+                    let axis = ctx.direction(&[Key::Name("shapes"), Key::Index(i), Key::Name("rotate"), Key::Name("axis")], r.axis)?;
+                    let deg = ctx.finite(&at("rotate"), r.degrees)?;
+                    Mat3::from_axis_angle(axis, deg.to_radians())
+                }
+                None => Mat3::IDENTITY,
+            };
+            let t = ctx.vec3(&at("translate"), *translate)?;
+            let linear = rot * Mat3::from_diagonal(s);
+            let m = Mat4::from_translation(t) * Mat4::from_mat3(linear);
+            let path = dir.join(file);
+            Geometry::Mesh(load_obj(&path, m, linear).map_err(|msg| ctx.err(&at("file"), format!("{}: {msg}", path.display())))?)
+        }
+    })
+}
+
+/// Read a Wavefront OBJ, triangulated, transformed by `m` (normals by the
+/// inverse transpose of its linear part).
+fn load_obj(path: &Path, m: Mat4, linear: Mat3) -> std::result::Result<Mesh, String> {
+    let opts = tobj::LoadOptions { single_index: true, triangulate: true, ignore_points: true, ignore_lines: true };
+    let (models, _materials) = tobj::load_obj(path, &opts).map_err(|e| match e {
+        tobj::LoadError::OpenFileFailed => "cannot open the OBJ file".to_string(),
+        other => format!("not a valid OBJ file ({other})"),
+    })?;
+    let normal_m = linear.inverse().transpose();
+    // A mirroring transform flips the winding; swap two vertices to keep
+    // the front side where the file put it.
+    let flip = linear.determinant() < 0.0;
+    let (mut positions, mut normals, mut triangles) = (Vec::new(), Vec::new(), Vec::new());
+    let mut all_have_normals = true;
+    for model in &models {
+        let mesh = &model.mesh;
+        let base = (positions.len()) as u32;
+        let nverts = mesh.positions.len() / 3;
+        for p in mesh.positions.chunks_exact(3) {
+            let v = m.transform_point3(Vec3::new(p[0], p[1], p[2]));
+            if !v.is_finite() {
+                return Err("vertex position is not a finite number".into());
+            }
+            positions.push(v);
+        }
+        if mesh.normals.len() == mesh.positions.len() && !mesh.normals.is_empty() {
+            for n in mesh.normals.chunks_exact(3) {
+                normals.push((normal_m * Vec3::new(n[0], n[1], n[2])).try_normalize().unwrap_or(Vec3::ZERO));
+            }
+        } else {
+            all_have_normals = false;
+        }
+        for tri in mesh.indices.chunks_exact(3) {
+            if tri.iter().any(|&i| i as usize >= nverts) {
+                return Err("face refers to a vertex that does not exist".into());
+            }
+            let [a, b, c] = [tri[0] + base, tri[1] + base, tri[2] + base];
+            triangles.push(if flip { [a, c, b] } else { [a, b, c] });
+        }
+    }
+    if !all_have_normals || normals.iter().any(|n| *n == Vec3::ZERO) {
+        normals.clear();
+    }
+    Mesh::new(positions, normals, triangles).ok_or_else(|| "the OBJ file has no triangle of non-zero area".to_string())
+}
+
+fn push_prims(prims: &mut Vec<Prim>, shape: u32, g: &Geometry) {
+    match g {
+        Geometry::Sphere(s) => prims.push(Prim { geom: PrimGeom::Sphere(*s), shape, index: 0 }),
+        Geometry::Quad(q) => prims.push(Prim { geom: PrimGeom::Quad(*q), shape, index: 0 }),
+        Geometry::Mesh(m) => {
+            for i in 0..m.triangles.len() {
+                prims.push(Prim { geom: PrimGeom::Triangle(m.triangle(i)), shape, index: i as u32 });
+            }
+        }
+    }
+}
+
+fn bounds_of(geometry: &[Geometry]) -> (Vec3, Vec3) {
+    let mut lo = Vec3::splat(f32::INFINITY);
+    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    for g in geometry {
+        let (a, b) = match g {
+            Geometry::Sphere(s) => (s.center - s.radius, s.center + s.radius),
+            Geometry::Quad(q) => {
+                let c = [q.origin, q.origin + q.u, q.origin + q.v, q.origin + q.u + q.v];
+                (c.iter().fold(c[0], |m, p| m.min(*p)), c.iter().fold(c[0], |m, p| m.max(*p)))
+            }
+            Geometry::Mesh(m) => m.positions.iter().fold((m.positions[0], m.positions[0]), |(l, h), p| (l.min(*p), h.max(*p))),
+        };
+        lo = lo.min(a);
+        hi = hi.max(b);
+    }
+    (lo, hi)
+}
+
+fn light(ctx: &Ctx, i: usize, ld: &LightDesc) -> Result<Light> {
+    let at = |key| [Key::Name("lights"), Key::Index(i), Key::Name(key)];
+    Ok(match ld {
+        LightDesc::Point { position, intensity } => Light::Point {
+            position: ctx.vec3(&at("position"), *position)?,
+            intensity: ctx.color(&at("intensity"), *intensity)?,
+        },
+        LightDesc::Spot { position, look_at, intensity, cone_angle, falloff_start } => {
+            let p = ctx.vec3(&at("position"), *position)?;
+            let axis = (ctx.vec3(&at("look_at"), *look_at)? - p)
+                .try_normalize()
+                .ok_or_else(|| ctx.err(&at("look_at"), "must differ from the light position"))?;
+            let cone = ctx.finite(&at("cone_angle"), *cone_angle)?;
+            if !(cone > 0.0 && cone <= 180.0) {
+                return Err(ctx.err(&at("cone_angle"), format!("must lie in (0, 180] degrees, not {cone}")));
+            }
+            let start = ctx.finite(&at("falloff_start"), *falloff_start)?;
+            if !(0.0..=cone).contains(&start) {
+                return Err(ctx.err(&at("falloff_start"), format!("must lie in [0, cone_angle = {cone}] degrees, not {start}")));
+            }
+            Light::Spot {
+                position: p,
+                axis,
+                intensity: ctx.color(&at("intensity"), *intensity)?,
+                cos_total: cone.to_radians().cos(),
+                cos_start: start.to_radians().cos(),
+            }
+        }
+        LightDesc::Directional { direction, irradiance } => Light::Directional {
+            dir: ctx.direction(&at("direction"), *direction)?,
+            irradiance: ctx.color(&at("irradiance"), *irradiance)?,
+        },
+    })
+}

@@ -1,0 +1,423 @@
+//! The scene file of SCENE_FORMAT.md (version 1) as plain serde data.
+//!
+//! These types mirror the file one to one: names are not yet resolved and
+//! values not yet validated (that is [`super::build`]'s job, which can then
+//! point at the offending key). Every table denies unknown keys, so a typo is
+//! an error rather than a silently ignored setting.
+
+use serde::Deserialize;
+use std::collections::BTreeMap;
+
+/// A vector or point in scene units.
+pub type V3 = [f32; 3];
+
+/// The whole scene file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneDesc {
+    /// `[render]`.
+    #[serde(default)]
+    pub render: RenderDesc,
+    /// `[camera]`.
+    pub camera: CameraDesc,
+    /// `[photons]`.
+    #[serde(default)]
+    pub photons: PhotonsDesc,
+    /// `[materials.NAME]`.
+    #[serde(default)]
+    pub materials: BTreeMap<String, MaterialDesc>,
+    /// `[media.NAME]`.
+    #[serde(default)]
+    pub media: BTreeMap<String, MediumDesc>,
+    /// `[[shapes]]`.
+    #[serde(default)]
+    pub shapes: Vec<ShapeDesc>,
+    /// `[[lights]]`.
+    #[serde(default)]
+    pub lights: Vec<LightDesc>,
+}
+
+/// `[render]`: every key has a default; command-line flags override them.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderDesc {
+    /// "photon" or "path".
+    pub integrator: String,
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Camera samples per pixel.
+    pub spp: u32,
+    /// Longest path, in scattering events.
+    pub max_depth: u32,
+    /// Seed of every random stream.
+    pub seed: u64,
+    /// Stops applied before writing 8-bit images.
+    pub exposure: f32,
+    /// Radiance of rays that leave the scene.
+    pub background: V3,
+    /// Medium filling all space outside closed shapes.
+    pub medium: Option<String>,
+}
+
+impl Default for RenderDesc {
+    fn default() -> Self {
+        RenderDesc {
+            integrator: "photon".into(),
+            width: 512,
+            height: 512,
+            spp: 16,
+            max_depth: 10,
+            seed: 0,
+            exposure: 0.0,
+            background: [0.0; 3],
+            medium: None,
+        }
+    }
+}
+
+/// `[camera]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraDesc {
+    /// Eye point.
+    pub position: V3,
+    /// Point at the image centre.
+    pub look_at: V3,
+    /// Up direction.
+    #[serde(default = "default_up")]
+    pub up: V3,
+    /// Vertical field of view in degrees.
+    #[serde(default = "default_fov")]
+    pub fov: f32,
+    /// Lens radius; 0 is a pinhole.
+    #[serde(default)]
+    pub aperture: f32,
+    /// Distance of the plane in focus (default |look_at - position|).
+    pub focus_distance: Option<f32>,
+}
+
+fn default_up() -> V3 {
+    [0.0, 1.0, 0.0]
+}
+fn default_fov() -> f32 {
+    40.0
+}
+
+/// `[photons]`: photon-mapping settings.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PhotonsDesc {
+    /// Photons emitted for the global map.
+    pub global: u64,
+    /// Photons emitted for the caustic map.
+    pub caustic: u64,
+    /// Photons emitted for the volume map.
+    pub volume: u64,
+    /// Photons gathered per radiance estimate.
+    pub k: u32,
+    /// Largest gather radius (default 2 % of the scene's bounding-box diagonal).
+    pub max_radius: Option<f32>,
+    /// "none", "cone" or "gaussian".
+    pub filter: String,
+    /// "final" or "direct".
+    pub gather: String,
+    /// Hemisphere rays per final-gather point.
+    pub final_gather_rays: u32,
+    /// Final-gather rays look up precomputed irradiance.
+    pub precompute_irradiance: bool,
+}
+
+impl Default for PhotonsDesc {
+    fn default() -> Self {
+        PhotonsDesc {
+            global: 100_000,
+            caustic: 100_000,
+            volume: 0,
+            k: 100,
+            max_radius: None,
+            filter: "cone".into(),
+            gather: "final".into(),
+            final_gather_rays: 64,
+            precompute_irradiance: true,
+        }
+    }
+}
+
+/// `[materials.NAME]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "type", deny_unknown_fields, rename_all = "kebab-case")]
+pub enum MaterialDesc {
+    /// Lambertian.
+    Diffuse {
+        /// Reflectance.
+        #[serde(default = "grey80")]
+        albedo: V3,
+    },
+    /// Perfect specular reflection.
+    Mirror {
+        /// Reflectance.
+        #[serde(default = "white")]
+        reflectance: V3,
+    },
+    /// Smooth glass.
+    Dielectric {
+        /// Index of refraction.
+        #[serde(default = "ior15")]
+        ior: f32,
+        /// Transmission tint.
+        #[serde(default = "white")]
+        tint: V3,
+    },
+    /// Diffuse + Cook–Torrance microfacet lobe.
+    CookTorrance {
+        /// Diffuse reflectance.
+        #[serde(default)]
+        albedo: V3,
+        /// Specular colour.
+        #[serde(default = "white")]
+        specular: V3,
+        /// Beckmann m.
+        #[serde(default = "roughness02")]
+        roughness: f32,
+        /// Index of refraction of the Fresnel term.
+        #[serde(default = "ior15")]
+        ior: f32,
+    },
+    /// Ward 1992 anisotropic lobe.
+    Ward {
+        /// Diffuse reflectance.
+        #[serde(default)]
+        albedo: V3,
+        /// Specular reflectance.
+        #[serde(default = "grey50")]
+        specular: V3,
+        /// Roughness along the tangent.
+        #[serde(default = "alpha01")]
+        alpha_x: f32,
+        /// Roughness across the tangent.
+        #[serde(default = "alpha01")]
+        alpha_y: f32,
+        /// Tangent direction, projected onto the surface.
+        #[serde(default = "x_axis")]
+        tangent: V3,
+    },
+    /// Measured isotropic BRDF (MERL binary format).
+    Measured {
+        /// Path relative to the scene file.
+        file: String,
+    },
+    /// BSSRDF dipole under a smooth dielectric boundary.
+    Subsurface {
+        /// A row of the measured table.
+        preset: Option<String>,
+        /// Reduced scattering coefficient, mm^-1 per channel.
+        sigma_s_prime: Option<V3>,
+        /// Absorption coefficient, mm^-1 per channel.
+        sigma_a: Option<V3>,
+        /// Relative index of refraction.
+        #[serde(default = "eta13")]
+        eta: f32,
+        /// Millimetres per scene unit.
+        #[serde(default = "one")]
+        mm_per_unit: f32,
+        /// Hierarchy error bound.
+        #[serde(default = "max_error005")]
+        max_error: f32,
+    },
+}
+
+/// `[media.NAME]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "type", deny_unknown_fields, rename_all = "kebab-case")]
+pub enum MediumDesc {
+    /// Constant coefficients, Henyey–Greenstein phase.
+    Homogeneous {
+        /// Absorption per scene unit.
+        sigma_a: V3,
+        /// Scattering per scene unit.
+        sigma_s: V3,
+        /// Mean cosine of the phase function.
+        #[serde(default)]
+        g: f32,
+    },
+}
+
+/// `[[shapes]]`. The common keys (`material`, `emission`, `interior`) are
+/// spelled out in each variant because serde cannot deny unknown keys
+/// across a flattened struct.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "type", deny_unknown_fields, rename_all = "kebab-case")]
+pub enum ShapeDesc {
+    /// A sphere, front side outward.
+    Sphere {
+        /// Centre.
+        center: V3,
+        /// Radius.
+        radius: f32,
+        /// Material name.
+        material: String,
+        /// Emitted radiance (front side).
+        emission: Option<V3>,
+        /// Medium inside.
+        interior: Option<String>,
+    },
+    /// A parallelogram.
+    Quad {
+        /// Corner.
+        origin: V3,
+        /// First edge.
+        edge_u: V3,
+        /// Second edge.
+        edge_v: V3,
+        /// Material name.
+        material: String,
+        /// Emitted radiance (front side).
+        emission: Option<V3>,
+        /// Medium inside.
+        interior: Option<String>,
+    },
+    /// A Wavefront OBJ triangle mesh.
+    Mesh {
+        /// Path relative to the scene file.
+        file: String,
+        /// Uniform or per-axis scale.
+        #[serde(default)]
+        scale: ScaleDesc,
+        /// Rotation about an axis.
+        rotate: Option<RotateDesc>,
+        /// Translation.
+        #[serde(default)]
+        translate: V3,
+        /// Material name.
+        material: String,
+        /// Emitted radiance (front side).
+        emission: Option<V3>,
+        /// Medium inside.
+        interior: Option<String>,
+    },
+}
+
+impl ShapeDesc {
+    /// The keys every shape has: material, emission, interior.
+    #[must_use]
+    pub fn common(&self) -> (&str, Option<V3>, Option<&str>) {
+        match self {
+            ShapeDesc::Sphere { material, emission, interior, .. }
+            | ShapeDesc::Quad { material, emission, interior, .. }
+            | ShapeDesc::Mesh { material, emission, interior, .. } => {
+                (material, *emission, interior.as_deref())
+            }
+        }
+    }
+}
+
+/// A mesh's scale: one number or one per axis.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(untagged)]
+pub enum ScaleDesc {
+    /// The same on every axis.
+    Uniform(f32),
+    /// Per axis.
+    PerAxis(V3),
+}
+
+impl Default for ScaleDesc {
+    fn default() -> Self {
+        ScaleDesc::Uniform(1.0)
+    }
+}
+
+impl ScaleDesc {
+    /// The per-axis factors.
+    #[must_use]
+    pub fn factors(self) -> V3 {
+        match self {
+            ScaleDesc::Uniform(s) => [s; 3],
+            ScaleDesc::PerAxis(v) => v,
+        }
+    }
+}
+
+/// A rotation of `degrees` about `axis`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RotateDesc {
+    /// Rotation axis (any length but zero).
+    pub axis: V3,
+    /// Angle in degrees (right-hand rule).
+    pub degrees: f32,
+}
+
+/// `[[lights]]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "type", deny_unknown_fields, rename_all = "kebab-case")]
+pub enum LightDesc {
+    /// Isotropic point light.
+    Point {
+        /// Position.
+        position: V3,
+        /// Radiant intensity, W/sr.
+        intensity: V3,
+    },
+    /// Point light limited to a cone.
+    Spot {
+        /// Position.
+        position: V3,
+        /// Point on the axis.
+        look_at: V3,
+        /// Radiant intensity on the axis, W/sr.
+        intensity: V3,
+        /// Half-angle of the cone, degrees.
+        #[serde(default = "cone30")]
+        cone_angle: f32,
+        /// Half-angle where the falloff starts, degrees.
+        #[serde(default = "falloff25")]
+        falloff_start: f32,
+    },
+    /// Distant light.
+    Directional {
+        /// Direction of travel.
+        direction: V3,
+        /// Irradiance on a surface facing it, W/m^2.
+        irradiance: V3,
+    },
+}
+
+fn grey80() -> V3 {
+    [0.8; 3]
+}
+fn grey50() -> V3 {
+    [0.5; 3]
+}
+fn white() -> V3 {
+    [1.0; 3]
+}
+fn x_axis() -> V3 {
+    [1.0, 0.0, 0.0]
+}
+fn ior15() -> f32 {
+    1.5
+}
+fn eta13() -> f32 {
+    1.3
+}
+fn roughness02() -> f32 {
+    0.2
+}
+fn alpha01() -> f32 {
+    0.1
+}
+fn one() -> f32 {
+    1.0
+}
+fn max_error005() -> f32 {
+    0.05
+}
+fn cone30() -> f32 {
+    30.0
+}
+fn falloff25() -> f32 {
+    25.0
+}

@@ -1,0 +1,447 @@
+//! Geometry: spheres, parallelograms ("quads") and triangle meshes, with
+//! their ray intersection, surface area and the area (or solid-angle)
+//! sampling that area lights need.
+//!
+//! Intersection routines return only the distance and the parametric
+//! coordinates; the full surface record ([`crate::scene::Hit`]) is built once
+//! for the closest hit.
+
+use crate::math::{Vec2, Vec3};
+use crate::sampling;
+use std::f32::consts::PI;
+
+/// A sphere; its front side faces outward.
+#[derive(Debug, Clone, Copy)]
+pub struct Sphere {
+    /// Centre.
+    pub center: Vec3,
+    /// Radius (> 0).
+    pub radius: f32,
+}
+
+impl Sphere {
+    /// Nearest intersection distance in (`t_min`, `t_max`) of the ray
+    /// `o + t d` (`d` unit length).
+    ///
+    /// Written to stay precise in f32 for huge spheres seen from close by
+    /// (smallpt's walls: radius 1e5 at 100 units): the discriminant is
+    /// formed from the ray's distance to the centre, r^2 - l^2 = (r-l)(r+l),
+    /// rather than from b^2 - c, and the near root comes from c / q
+    /// (Haines et al., Ray Tracing Gems ch. 7), so nothing cancels.
+    ///
+    /// `on_surface`: the origin lies on this sphere (a ray leaving it). Such
+    /// a ray cannot hit the sphere again unless it heads inward, and then
+    /// only at the far end of the chord, 2 b: no epsilon is needed.
+    #[must_use]
+    pub fn intersect(&self, o: Vec3, d: Vec3, t_min: f32, t_max: f32, on_surface: bool) -> Option<f32> {
+        let f = o - self.center;
+        let b = -f.dot(d);
+        if on_surface {
+            let t = 2.0 * b;
+            return (t > t_min && t < t_max).then_some(t);
+        }
+        let r = self.radius;
+        let l = (f + b * d).length();
+        let disc = (r - l) * (r + l);
+        if disc < 0.0 {
+            return None;
+        }
+        let fl = f.length();
+        let c = (fl - r) * (fl + r);
+        let q = b + disc.sqrt().copysign(b);
+        if q == 0.0 {
+            return None;
+        }
+        let (t0, t1) = {
+            let (a, b) = (c / q, q);
+            if a < b { (a, b) } else { (b, a) }
+        };
+        if t0 > t_min && t0 < t_max {
+            Some(t0)
+        } else if t1 > t_min && t1 < t_max {
+            Some(t1)
+        } else {
+            None
+        }
+    }
+
+    /// Surface area.
+    #[must_use]
+    pub fn area(&self) -> f32 {
+        4.0 * PI * self.radius * self.radius
+    }
+}
+
+/// A parallelogram `origin + s u + t v`, s, t in [0, 1]; front normal
+/// normalize(u x v).
+#[derive(Debug, Clone, Copy)]
+pub struct Quad {
+    /// Corner.
+    pub origin: Vec3,
+    /// First edge.
+    pub u: Vec3,
+    /// Second edge.
+    pub v: Vec3,
+    /// Unit front normal.
+    pub normal: Vec3,
+    /// (u x v) / |u x v|^2: turns a point in the plane into (s, t).
+    w: Vec3,
+    /// Area.
+    pub area: f32,
+}
+
+impl Quad {
+    /// The parallelogram spanned by `u` and `v` at `origin`, or `None` when
+    /// its area is zero (or not finite).
+    #[must_use]
+    pub fn new(origin: Vec3, u: Vec3, v: Vec3) -> Option<Self> {
+        let n = u.cross(v);
+        let area = n.length();
+        if !(area > 0.0 && area.is_finite()) || area < 1e-12 * u.length() * v.length() {
+            return None;
+        }
+        Some(Quad { origin, u, v, normal: n / area, w: n / n.length_squared(), area })
+    }
+
+    /// Intersection distance in (`t_min`, `t_max`) and the (s, t) coordinates.
+    #[must_use]
+    pub fn intersect(&self, o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Option<(f32, Vec2)> {
+        let denom = self.normal.dot(d);
+        if denom == 0.0 {
+            return None;
+        }
+        let t = self.normal.dot(self.origin - o) / denom;
+        if !(t > t_min && t < t_max) {
+            return None;
+        }
+        let p = o + t * d - self.origin;
+        let s = self.w.dot(p.cross(self.v));
+        let r = self.w.dot(self.u.cross(p));
+        ((0.0..=1.0).contains(&s) && (0.0..=1.0).contains(&r)).then_some((t, Vec2::new(s, r)))
+    }
+
+    /// The point at (s, t).
+    #[must_use]
+    pub fn point(&self, st: Vec2) -> Vec3 {
+        self.origin + st.x * self.u + st.y * self.v
+    }
+}
+
+/// A triangle in the form the intersection test wants: a vertex and two edges.
+#[derive(Debug, Clone, Copy)]
+pub struct Triangle {
+    /// First vertex.
+    pub v0: Vec3,
+    /// v1 - v0.
+    pub e1: Vec3,
+    /// v2 - v0.
+    pub e2: Vec3,
+}
+
+impl Triangle {
+    /// From three vertices.
+    #[must_use]
+    pub fn new(a: Vec3, b: Vec3, c: Vec3) -> Self {
+        Triangle { v0: a, e1: b - a, e2: c - a }
+    }
+
+    /// Möller–Trumbore: distance in (`t_min`, `t_max`) and barycentrics
+    /// (b1, b2) of vertices 1 and 2.
+    #[inline]
+    #[must_use]
+    pub fn intersect(&self, o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Option<(f32, Vec2)> {
+        let p = d.cross(self.e2);
+        let det = self.e1.dot(p);
+        if det == 0.0 {
+            return None;
+        }
+        let inv = 1.0 / det;
+        let s = o - self.v0;
+        let b1 = s.dot(p) * inv;
+        if !(0.0..=1.0).contains(&b1) {
+            return None;
+        }
+        let q = s.cross(self.e1);
+        let b2 = d.dot(q) * inv;
+        if b2 < 0.0 || b1 + b2 > 1.0 {
+            return None;
+        }
+        let t = self.e2.dot(q) * inv;
+        (t > t_min && t < t_max).then_some((t, Vec2::new(b1, b2)))
+    }
+
+    /// Unnormalised geometric normal e1 x e2 (counter-clockwise front).
+    #[must_use]
+    pub fn cross(&self) -> Vec3 {
+        self.e1.cross(self.e2)
+    }
+}
+
+/// A triangle mesh after loading and transforming.
+#[derive(Debug, Clone)]
+pub struct Mesh {
+    /// Vertex positions.
+    pub positions: Vec<Vec3>,
+    /// Unit vertex normals, one per position, or empty.
+    pub normals: Vec<Vec3>,
+    /// Vertex indices of each triangle (counter-clockwise front).
+    pub triangles: Vec<[u32; 3]>,
+    /// Cumulative triangle areas, for area sampling.
+    area_cdf: Vec<f32>,
+}
+
+impl Mesh {
+    /// A mesh from its parts; drops triangles of zero area. `None` if no
+    /// triangle is left.
+    #[must_use]
+    pub fn new(positions: Vec<Vec3>, normals: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Option<Self> {
+        let mut mesh = Mesh { positions, normals, triangles: Vec::new(), area_cdf: Vec::new() };
+        let mut total = 0.0f64;
+        for tri in triangles {
+            let area = 0.5 * mesh.triangle_of(tri).cross().length();
+            if area > 0.0 && area.is_finite() {
+                total += f64::from(area);
+                mesh.triangles.push(tri);
+                mesh.area_cdf.push(total as f32);
+            }
+        }
+        (!mesh.triangles.is_empty()).then_some(mesh)
+    }
+
+    fn triangle_of(&self, [a, b, c]: [u32; 3]) -> Triangle {
+        let p = |i: u32| self.positions[i as usize];
+        Triangle::new(p(a), p(b), p(c))
+    }
+
+    /// Triangle `i` in intersection form.
+    #[must_use]
+    pub fn triangle(&self, i: usize) -> Triangle {
+        self.triangle_of(self.triangles[i])
+    }
+
+    /// Total surface area.
+    #[must_use]
+    pub fn area(&self) -> f32 {
+        self.area_cdf.last().copied().unwrap_or(0.0)
+    }
+
+    /// Shading normal at barycentrics `b` of triangle `i`, if the mesh has
+    /// vertex normals.
+    #[must_use]
+    pub fn shading_normal(&self, i: usize, b: Vec2) -> Option<Vec3> {
+        if self.normals.is_empty() {
+            return None;
+        }
+        let [a, bb, c] = self.triangles[i];
+        let n = self.normals[a as usize] * (1.0 - b.x - b.y)
+            + self.normals[bb as usize] * b.x
+            + self.normals[c as usize] * b.y;
+        n.try_normalize()
+    }
+
+    /// A point uniformly distributed over the surface: (triangle, barycentrics).
+    #[must_use]
+    pub fn sample_area(&self, u: Vec2) -> (usize, Vec2) {
+        let total = self.area();
+        let target = u.x * total;
+        let i = self.area_cdf.partition_point(|&c| c <= target).min(self.triangles.len() - 1);
+        let lo = if i == 0 { 0.0 } else { self.area_cdf[i - 1] };
+        let width = self.area_cdf[i] - lo;
+        // Reuse the fraction of u.x inside the chosen triangle's interval.
+        let ux = if width > 0.0 { ((target - lo) / width).clamp(0.0, 1.0 - f32::EPSILON) } else { 0.5 };
+        (i, sampling::uniform_triangle(Vec2::new(ux, u.y)))
+    }
+}
+
+/// Any shape's geometry.
+#[derive(Debug, Clone)]
+pub enum Geometry {
+    /// A sphere.
+    Sphere(Sphere),
+    /// A parallelogram.
+    Quad(Quad),
+    /// A triangle mesh.
+    Mesh(Mesh),
+}
+
+/// A point on a surface with its unit front normal.
+#[derive(Debug, Clone, Copy)]
+pub struct SurfacePoint {
+    /// Position.
+    pub p: Vec3,
+    /// Unit geometric normal (front side).
+    pub n: Vec3,
+}
+
+impl Geometry {
+    /// Surface area.
+    #[must_use]
+    pub fn area(&self) -> f32 {
+        match self {
+            Geometry::Sphere(s) => s.area(),
+            Geometry::Quad(q) => q.area,
+            Geometry::Mesh(m) => m.area(),
+        }
+    }
+
+    /// A point uniformly distributed over the surface (density 1 / area).
+    #[must_use]
+    pub fn sample_area(&self, u: Vec2) -> SurfacePoint {
+        match self {
+            Geometry::Sphere(s) => {
+                let n = sampling::uniform_sphere(u);
+                SurfacePoint { p: s.center + s.radius * n, n }
+            }
+            Geometry::Quad(q) => SurfacePoint { p: q.point(u), n: q.normal },
+            Geometry::Mesh(m) => {
+                let (i, b) = m.sample_area(u);
+                let t = m.triangle(i);
+                SurfacePoint { p: t.v0 + b.x * t.e1 + b.y * t.e2, n: t.cross().normalize() }
+            }
+        }
+    }
+
+    /// A point on the surface sampled for lighting the point `x`, with its
+    /// density in solid angle at `x`. Spheres seen from outside are sampled
+    /// uniformly inside the cone they subtend (much better than by area when
+    /// most of the sphere is hidden, as with smallpt's light); the rest by area.
+    #[must_use]
+    pub fn sample_toward(&self, x: Vec3, u: Vec2) -> Option<(SurfacePoint, f32)> {
+        if let Geometry::Sphere(s) = self {
+            if let Some(one_minus_cos) = sphere_cone(s, x) {
+                let to_c = s.center - x;
+                let dc = to_c.length();
+                let axis = to_c / dc;
+                let cos_max = 1.0 - one_minus_cos;
+                let local = sampling::uniform_cone(u, cos_max);
+                let w = crate::math::Frame::from_normal(axis).to_world(local);
+                let cos_t = local.z;
+                let sin2 = (1.0 - cos_t * cos_t).max(0.0);
+                let ds = dc * cos_t - (s.radius * s.radius - dc * dc * sin2).max(0.0).sqrt();
+                let p = x + w * ds;
+                let n = ((p - s.center) / s.radius).normalize();
+                return Some((SurfacePoint { p, n }, 1.0 / (2.0 * PI * one_minus_cos)));
+            }
+        }
+        let sp = self.sample_area(u);
+        let pdf = area_to_solid_angle(1.0 / self.area(), x, sp.p, sp.n)?;
+        Some((sp, pdf))
+    }
+
+    /// The density in solid angle at `x` with which [`Self::sample_toward`]
+    /// picks the surface point `p` (normal `n`).
+    #[must_use]
+    pub fn pdf_toward(&self, x: Vec3, p: Vec3, n: Vec3) -> f32 {
+        if let Geometry::Sphere(s) = self {
+            if let Some(one_minus_cos) = sphere_cone(s, x) {
+                return 1.0 / (2.0 * PI * one_minus_cos);
+            }
+        }
+        area_to_solid_angle(1.0 / self.area(), x, p, n).unwrap_or(0.0)
+    }
+}
+
+/// 1 - cos of the half-angle of the cone that sphere `s` subtends at `x`,
+/// or `None` if `x` is inside (or on) it. Computed from sin^2 to keep
+/// precision for small, distant spheres.
+fn sphere_cone(s: &Sphere, x: Vec3) -> Option<f32> {
+    let d2 = (s.center - x).length_squared();
+    let r2 = s.radius * s.radius;
+    if d2 <= r2 * 1.000_01 {
+        return None;
+    }
+    let sin2 = r2 / d2;
+    let cos = (1.0 - sin2).max(0.0).sqrt();
+    Some(sin2 / (1.0 + cos))
+}
+
+/// Convert an area density at `p` (normal `n`) to solid angle at `x`.
+fn area_to_solid_angle(pdf_area: f32, x: Vec3, p: Vec3, n: Vec3) -> Option<f32> {
+    let d = p - x;
+    let dist2 = d.length_squared();
+    let cos = n.dot(d).abs() / dist2.sqrt();
+    (cos > 0.0 && dist2 > 0.0).then(|| pdf_area * dist2 / cos)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Reference ray-sphere distance in f64 with the textbook formula.
+    fn sphere_t_f64(c: [f64; 3], r: f64, o: [f64; 3], d: [f64; 3]) -> f64 {
+        let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let d = [d[0] / n, d[1] / n, d[2] / n];
+        let f = [o[0] - c[0], o[1] - c[1], o[2] - c[2]];
+        let b = f[0] * d[0] + f[1] * d[1] + f[2] * d[2];
+        let cc = f[0] * f[0] + f[1] * f[1] + f[2] * f[2] - r * r;
+        let disc = b * b - cc;
+        let s = disc.sqrt();
+        let t0 = -b - s;
+        if t0 > 0.0 { t0 } else { -b + s }
+    }
+
+    #[test]
+    fn huge_spheres_stay_precise_in_f32() {
+        // smallpt's left wall (radius 1e5) seen from inside the room.
+        let c = [1e5 + 1.0, 40.8, 81.6];
+        let s = Sphere { center: Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32), radius: 1e5 };
+        let o = [50.0, 52.0, 100.0];
+        let mut rng = sampling::Rng::new(0, sampling::Pass::Test, 0, 0);
+        for _ in 0..1000 {
+            let dir = sampling::uniform_sphere(rng.vec2());
+            if dir.x > -0.05 {
+                continue; // heading away from the wall: hits it only ~2e5 away
+            }
+            let o32 = Vec3::new(o[0] as f32, o[1] as f32, o[2] as f32);
+            let t = s.intersect(o32, dir, 0.0, f32::INFINITY, false).expect("inside the sphere: must hit");
+            let reference = sphere_t_f64(c, 1e5, o, [f64::from(dir.x), f64::from(dir.y), f64::from(dir.z)]);
+            // f32 can place the hit to about ulp(1e5) ~ 0.008 along the normal,
+            // magnified by 1/|cos| along the ray.
+            let tol = 0.02 / f64::from(dir.x.abs());
+            assert!((f64::from(t) - reference).abs() < tol, "t {t} vs {reference}");
+        }
+    }
+
+    #[test]
+    fn spheres_from_outside_inside_and_on_the_surface() {
+        let s = Sphere { center: Vec3::ZERO, radius: 1.0 };
+        assert_eq!(s.intersect(Vec3::new(0.0, 0.0, 3.0), -Vec3::Z, 0.0, f32::INFINITY, false), Some(2.0));
+        assert_eq!(s.intersect(Vec3::ZERO, Vec3::X, 0.0, f32::INFINITY, false), Some(1.0));
+        assert_eq!(s.intersect(Vec3::new(0.0, 0.0, 3.0), Vec3::Z, 0.0, f32::INFINITY, false), None);
+        // Leaving the surface outward never hits; inward hits the far side.
+        assert_eq!(s.intersect(Vec3::Z, Vec3::Z, 0.0, f32::INFINITY, true), None);
+        assert_eq!(s.intersect(Vec3::Z, -Vec3::Z, 0.0, f32::INFINITY, true), Some(2.0));
+    }
+
+    #[test]
+    fn quads_hit_inside_and_miss_outside() {
+        let q = Quad::new(Vec3::ZERO, Vec3::X * 2.0, Vec3::Y).unwrap();
+        assert_eq!(q.normal, Vec3::Z);
+        let (t, st) = q.intersect(Vec3::new(1.0, 0.5, 1.0), -Vec3::Z, 0.0, 10.0).unwrap();
+        assert!((t - 1.0).abs() < 1e-6 && (st - Vec2::new(0.5, 0.5)).length() < 1e-6);
+        assert!(q.intersect(Vec3::new(2.5, 0.5, 1.0), -Vec3::Z, 0.0, 10.0).is_none());
+        assert!(Quad::new(Vec3::ZERO, Vec3::X, Vec3::X * 3.0).is_none(), "zero area");
+    }
+
+    #[test]
+    fn triangles_report_barycentrics() {
+        let t = Triangle::new(Vec3::ZERO, Vec3::X, Vec3::Y);
+        let (d, b) = t.intersect(Vec3::new(0.25, 0.5, 2.0), -Vec3::Z, 0.0, 10.0).unwrap();
+        assert!((d - 2.0).abs() < 1e-6 && (b - Vec2::new(0.25, 0.5)).length() < 1e-6);
+        assert!(t.intersect(Vec3::new(0.75, 0.5, 2.0), -Vec3::Z, 0.0, 10.0).is_none());
+    }
+
+    #[test]
+    fn cone_sampling_density_matches_its_pdf() {
+        // Every sampled point lies on the sphere, and pdf_toward agrees.
+        let g = Geometry::Sphere(Sphere { center: Vec3::new(0.0, 5.0, 0.0), radius: 1.0 });
+        let x = Vec3::ZERO;
+        let mut rng = sampling::Rng::new(0, sampling::Pass::Test, 0, 0);
+        for _ in 0..1000 {
+            let (sp, pdf) = g.sample_toward(x, rng.vec2()).unwrap();
+            assert!(((sp.p - Vec3::new(0.0, 5.0, 0.0)).length() - 1.0).abs() < 1e-4);
+            assert!((g.pdf_toward(x, sp.p, sp.n) - pdf).abs() < 1e-3 * pdf);
+            assert!(sp.n.dot(x - sp.p) > -1e-4, "sampled points face x");
+        }
+    }
+}

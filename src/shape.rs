@@ -31,20 +31,27 @@ impl Sphere {
     ///
     /// `on_surface`: the origin lies on this sphere (a ray leaving it). Such
     /// a ray cannot hit the sphere again unless it heads inward, and then
-    /// only at the far end of the chord, 2 b: no epsilon is needed.
+    /// only at the far end of the chord: no epsilon is needed.
     #[must_use]
     pub fn intersect(&self, o: Vec3, d: Vec3, t_min: f32, t_max: f32, on_surface: bool) -> Option<f32> {
         let f = o - self.center;
         let b = -f.dot(d);
-        if on_surface {
-            let t = 2.0 * b;
-            return (t > t_min && t < t_max).then_some(t);
+        if on_surface && b <= 0.0 {
+            return None;
         }
         let r = self.radius;
         let l = (f + b * d).length();
         let disc = (r - l) * (r + l);
         if disc < 0.0 {
             return None;
+        }
+        if on_surface {
+            // The far root, solved from the actual origin: an origin a few
+            // ulps off the surface does not push the next hit further off
+            // (the chord length 2b would, and the error would compound
+            // over many internal reflections).
+            let t = b + disc.sqrt();
+            return (t > t_min && t < t_max).then_some(t);
         }
         let fl = f.length();
         let c = (fl - r) * (fl + r);

@@ -26,6 +26,8 @@ pub fn radiance(scene: &Scene, mut ray: Ray, rng: &mut Rng, rays: &mut RayCount)
     // Where the last non-delta scattering happened and its BSDF pdf; `None`
     // after the camera or a delta lobe (then emission takes full weight).
     let mut prev: Option<(Vec3, f32)> = None;
+    // Product of the refraction radiance scales along the path.
+    let mut eta_scale = 1.0f32;
     let mut depth = 0;
     loop {
         rays.total += 1;
@@ -58,11 +60,12 @@ pub fn radiance(scene: &Scene, mut ray: Ray, rng: &mut Rng, rays: &mut RayCount)
         let (u, u_lobe) = (rng.vec2(), rng.f32());
         let Some(s) = mat.sample(&hit.shading, wo, u, u_lobe, Transport::Radiance) else { break };
         beta *= s.weight;
+        eta_scale *= s.radiance_scale;
         prev = (!s.delta).then_some((hit.p, s.pdf));
         ray = spawn(&hit, s.wi);
 
         if depth >= ROULETTE_DEPTH {
-            let q = beta.max_element().min(1.0);
+            let q = (beta.max_element() / eta_scale).min(1.0);
             if rng.f32() >= q {
                 break;
             }

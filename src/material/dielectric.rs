@@ -28,7 +28,7 @@ impl Dielectric {
         let cos_o = wo.dot(n).max(0.0);
         let f = fresnel::dielectric(cos_o, eta_i, eta_t);
         if u_lobe < f {
-            return Some(BsdfSample { wi: reflect(wo, n), weight: Rgb::ONE, pdf: f, delta: true });
+            return Some(BsdfSample { wi: reflect(wo, n), weight: Rgb::ONE, pdf: f, delta: true, radiance_scale: 1.0 });
         }
         // f < 1 here, so Snell gives a direction (up to rounding).
         let wi = fresnel::refract(wo, n, eta_i / eta_t)?;
@@ -36,7 +36,7 @@ impl Dielectric {
             Transport::Radiance => (eta_i / eta_t) * (eta_i / eta_t),
             Transport::Importance => 1.0,
         };
-        Some(BsdfSample { wi, weight: self.tint * scale, pdf: 1.0 - f, delta: true })
+        Some(BsdfSample { wi, weight: self.tint * scale, pdf: 1.0 - f, delta: true, radiance_scale: scale })
     }
 }
 

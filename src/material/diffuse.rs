@@ -31,7 +31,7 @@ impl Diffuse {
         if cos <= 0.0 || !sh.same_side(wo, wi) {
             return None;
         }
-        Some(BsdfSample { wi, weight: self.albedo, pdf: cosine_hemisphere_pdf(cos), delta: false })
+        Some(BsdfSample { wi, weight: self.albedo, pdf: cosine_hemisphere_pdf(cos), delta: false, radiance_scale: 1.0 })
     }
 }
 

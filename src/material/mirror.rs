@@ -14,7 +14,7 @@ pub struct Mirror {
 
 impl Mirror {
     pub(super) fn sample(&self, sh: &Shading, wo: Vec3) -> BsdfSample {
-        BsdfSample { wi: reflect(wo, sh.facing(wo)), weight: self.reflectance, pdf: 1.0, delta: true }
+        BsdfSample { wi: reflect(wo, sh.facing(wo)), weight: self.reflectance, pdf: 1.0, delta: true, radiance_scale: 1.0 }
     }
 }
 

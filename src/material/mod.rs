@@ -67,6 +67,10 @@ pub struct BsdfSample {
     pub pdf: f32,
     /// The lobe is a Dirac delta (mirror, smooth glass).
     pub delta: bool,
+    /// The factor of `weight` that only rescales radiance across a
+    /// refraction ((eta_o / eta_i)^2, else 1). Russian roulette divides it out,
+    /// so a path inside glass is not killed for carrying "less" radiance.
+    pub radiance_scale: f32,
 }
 
 /// A surface's reflectance model.

@@ -1,0 +1,182 @@
+//! Known-answer tests of the path tracer: each renders a scene whose
+//! radiance has a closed form and checks the image against it, with a
+//! tolerance derived from the estimator's noise.
+
+mod common;
+use common::{mean_std, render, scene, z_bound};
+use std::f64::consts::PI;
+
+/// A diffuse quad under a point light, seen straight from above: each pixel
+/// must equal the average of albedo/pi * I cos(theta) / d^2 over the pixel's
+/// footprint (the only light path is camera -> quad -> light).
+#[test]
+fn point_light_on_diffuse_quad() {
+    let (albedo, intensity, h, light) = (0.6f64, 2.0f64, 3.0f64, [0.3f64, 0.2, 1.0]);
+    let (w, ht, spp, fov) = (32u32, 32u32, 16u32, 30.0f64);
+    let s = scene(&format!(
+        r#"
+[render]
+integrator = "path"
+width = {w}
+height = {ht}
+spp = {spp}
+max_depth = 4
+[camera]
+position = [0, 0, {h}]
+look_at = [0, 0, 0]
+fov = {fov}
+[materials.m]
+type = "diffuse"
+albedo = [{albedo}, {albedo}, {albedo}]
+[[shapes]]
+type = "quad"
+origin = [-2, -2, 0]
+edge_u = [4, 0, 0]
+edge_v = [0, 4, 0]
+material = "m"
+[[lights]]
+type = "point"
+position = [{}, {}, {}]
+intensity = [{intensity}, {intensity}, {intensity}]
+"#,
+        light[0], light[1], light[2]
+    ));
+    let film = render(&s, 2);
+    let exact = |x: f64, y: f64| {
+        let d = [light[0] - x, light[1] - y, light[2]];
+        let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        albedo / PI * intensity * (light[2] / d2.sqrt()) / d2
+    };
+    // The camera looks straight down, so film (fx, fy) lands on the plane at
+    // h tan(fov/2) ((2 fx / W - 1) aspect, 1 - 2 fy / H): an affine map.
+    let tan_half = (fov.to_radians() / 2.0).tan();
+    let plane = |fx: f64, fy: f64| (h * tan_half * (2.0 * fx / f64::from(w) - 1.0), h * tan_half * (1.0 - 2.0 * fy / f64::from(ht)));
+    let z = z_bound((w * ht) as usize);
+    for py in 0..ht {
+        for px in 0..w {
+            // Footprint average by a 16 x 16 midpoint rule, and the spread
+            // of the integrand over the footprint.
+            let (mut sum, mut lo, mut hi) = (0.0, f64::MAX, f64::MIN);
+            for j in 0..16 {
+                for i in 0..16 {
+                    let (x, y) = plane(f64::from(px) + (f64::from(i) + 0.5) / 16.0, f64::from(py) + (f64::from(j) + 0.5) / 16.0);
+                    let v = exact(x, y);
+                    sum += v;
+                    lo = lo.min(v);
+                    hi = hi.max(v);
+                }
+            }
+            let mean = sum / 256.0;
+            // Uniform samples over the footprint: std <= range / sqrt(12)
+            // per sample (bounded by a uniform spread), over spp samples.
+            // Plus f32 rounding (1e-5 relative) and the midpoint rule's error
+            // (second order, far below the range over 16).
+            let sigma = (hi - lo) / (12.0 * f64::from(spp)).sqrt();
+            let tol = z * sigma + (hi - lo) / 16.0 + 1e-5 * mean;
+            let got = f64::from(film.get(px, py).x);
+            assert!((got - mean).abs() <= tol, "pixel ({px}, {py}): {got} vs {mean} +- {tol}");
+        }
+    }
+}
+
+/// The white furnace: a closed box whose faces all emit Le and reflect with
+/// albedo rho. Radiance is Le / (1 - rho) everywhere.
+#[test]
+fn furnace_box() {
+    let (le, rho) = (0.5f64, 0.7f64);
+    let mut faces = String::new();
+    // Six inward-facing faces of [-1, 1]^3 (u x v points into the box).
+    for (o, u, v) in [
+        ("[-1,-1,-1]", "[2,0,0]", "[0,2,0]"),
+        ("[-1,-1,1]", "[0,2,0]", "[2,0,0]"),
+        ("[-1,-1,-1]", "[0,0,2]", "[2,0,0]"),
+        ("[-1,1,-1]", "[2,0,0]", "[0,0,2]"),
+        ("[-1,-1,-1]", "[0,2,0]", "[0,0,2]"),
+        ("[1,-1,-1]", "[0,0,2]", "[0,2,0]"),
+    ] {
+        faces += &format!(
+            "[[shapes]]\ntype = \"quad\"\norigin = {o}\nedge_u = {u}\nedge_v = {v}\nmaterial = \"m\"\nemission = [{le}, {le}, {le}]\n"
+        );
+    }
+    let s = scene(&format!(
+        r#"
+[render]
+integrator = "path"
+width = 32
+height = 32
+spp = 16
+max_depth = 200
+[camera]
+position = [0.1, 0.2, 0.3]
+look_at = [1, 0.5, -1]
+fov = 90
+[materials.m]
+type = "diffuse"
+albedo = [{rho}, {rho}, {rho}]
+{faces}"#
+    ));
+    let film = render(&s, 2);
+    let exact = le / (1.0 - rho);
+    // Truncation at max_depth loses rho^(201) Le / (1 - rho): negligible.
+    let values: Vec<f64> = film.pixels.iter().map(|p| f64::from(p.y)).collect();
+    let (mean, std) = mean_std(&values);
+    let se = std / (values.len() as f64).sqrt();
+    assert!((mean - exact).abs() < z_bound(1) * se, "mean {mean} vs {exact} (se {se})");
+    // Every 8 x 8 block, from its own spread.
+    for by in 0..4 {
+        for bx in 0..4 {
+            let block: Vec<f64> =
+                (0..64).map(|i| f64::from(film.get(bx * 8 + i % 8, by * 8 + i / 8).y)).collect();
+            let (m, sd) = mean_std(&block);
+            let tol = z_bound(16) * sd / 8.0;
+            assert!((m - exact).abs() < tol, "block ({bx},{by}): {m} vs {exact} +- {tol}");
+        }
+    }
+}
+
+/// A glass sphere in a uniform white environment (no other light) renders
+/// as the environment: Fresnel reflection and refraction conserve energy,
+/// and the radiance scaling on entering and leaving cancels.
+#[test]
+fn glass_sphere_in_white_background_is_invisible() {
+    let s = scene(
+        r#"
+[render]
+integrator = "path"
+width = 32
+height = 32
+spp = 16
+max_depth = 64
+background = [1, 1, 1]
+[camera]
+position = [0, 0, 3]
+look_at = [0, 0, 0]
+fov = 45
+[materials.glass]
+type = "dielectric"
+ior = 1.5
+[[shapes]]
+type = "sphere"
+center = [0, 0, 0]
+radius = 1
+material = "glass"
+"#,
+    );
+    let film = render(&s, 2);
+    // Every path returns exactly 1: each interface picks reflection or
+    // refraction with its Fresnel probability (weight 1), the radiance scale
+    // (1/1.5^2 in, 1.5^2 out) cancels, and Russian roulette divides it out.
+    // Only a path still inside after 64 bounces would lose energy, and that
+    // takes ~60 successive internal reflections (p << 1e-9). So the only
+    // tolerance is f32 rounding of the weights (a few ulps per bounce).
+    let mut hit_sphere = 0;
+    for (i, p) in film.pixels.iter().enumerate() {
+        assert!((p.x - 1.0).abs() < 1e-4 && (p.y - 1.0).abs() < 1e-4, "pixel {i}: {p}");
+        if p.x != 1.0 {
+            hit_sphere += 1;
+        }
+    }
+    // The sphere fills most of the view (rounding shows where it is), so the
+    // test would catch a sphere that darkened or brightened the background.
+    assert!(hit_sphere > film.pixels.len() / 4, "only {hit_sphere} pixels touched the sphere");
+}

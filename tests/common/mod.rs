@@ -1,0 +1,47 @@
+//! Helpers shared by the integration tests: scenes from inline TOML,
+//! rendering on a pool of a given size, and the statistics the tolerances
+//! are derived from.
+#![allow(dead_code)]
+
+use photon_render::film::Film;
+use photon_render::scene::{self, Overrides, Scene};
+use std::path::{Path, PathBuf};
+
+/// A scene from TOML text (relative files resolve against `tests/`).
+pub fn scene(text: &str) -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/inline.toml");
+    scene::build::parse(&path, text, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Render on a rayon pool of `threads` threads.
+pub fn render(scene: &Scene, threads: usize) -> Film {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| photon_render::render::render(scene, &|_| {})).unwrap().film
+}
+
+/// The project root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// ../shared, which CI provides read-only.
+pub fn shared() -> PathBuf {
+    root().join("../shared")
+}
+
+/// Mean and sample standard deviation of one channel's values.
+pub fn mean_std(values: &[f64]) -> (f64, f64) {
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let var = values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1.0);
+    (mean, var.sqrt())
+}
+
+/// One-sided normal quantile for a two-sided false-alarm probability of
+/// 1e-6 shared (Bonferroni) over `tests` comparisons: roughly 4.9 for one,
+/// 5.6 for a hundred. (Acklam-free: Chernoff bound, conservative.)
+pub fn z_bound(tests: usize) -> f64 {
+    let alpha = 1e-6 / tests as f64;
+    // P(|Z| > z) <= exp(-z^2 / 2) gives z = sqrt(2 ln(1/alpha)).
+    (2.0 * (1.0 / alpha).ln()).sqrt()
+}

@@ -102,12 +102,19 @@ impl Light {
             Light::Point { intensity, .. } => 4.0 * PI * *intensity,
             // The smooth step in cos theta integrates to one half of its
             // width, so the power is exact.
-            Light::Spot { intensity, cos_total, cos_start, .. } => {
-                2.0 * PI * (1.0 - 0.5 * (cos_start + cos_total)) * *intensity
+            Light::Spot {
+                intensity,
+                cos_total,
+                cos_start,
+                ..
+            } => 2.0 * PI * (1.0 - 0.5 * (cos_start + cos_total)) * *intensity,
+            Light::Directional { irradiance, .. } => {
+                PI * ctx.scene_radius * ctx.scene_radius * *irradiance
             }
-            Light::Directional { irradiance, .. } => PI * ctx.scene_radius * ctx.scene_radius * *irradiance,
             // Flux into the bounding sphere: pi L per unit area over 4 pi R^2.
-            Light::Background { radiance } => 4.0 * PI * PI * ctx.scene_radius * ctx.scene_radius * *radiance,
+            Light::Background { radiance } => {
+                4.0 * PI * PI * ctx.scene_radius * ctx.scene_radius * *radiance
+            }
         }
     }
 
@@ -130,25 +137,56 @@ impl Light {
                 if sp.n.dot(wi) >= 0.0 || pdf <= 0.0 || !pdf.is_finite() {
                     return None;
                 }
-                Some(LightSample { wi, dist, li: *emission, pdf, delta: false })
+                Some(LightSample {
+                    wi,
+                    dist,
+                    li: *emission,
+                    pdf,
+                    delta: false,
+                })
             }
-            Light::Point { position, intensity } => {
+            Light::Point {
+                position,
+                intensity,
+            } => {
                 let d = *position - x;
                 let dist2 = d.length_squared();
                 let dist = dist2.sqrt();
-                Some(LightSample { wi: d / dist, dist, li: *intensity / dist2, pdf: 1.0, delta: true })
+                Some(LightSample {
+                    wi: d / dist,
+                    dist,
+                    li: *intensity / dist2,
+                    pdf: 1.0,
+                    delta: true,
+                })
             }
-            Light::Spot { position, axis, intensity, cos_total, cos_start } => {
+            Light::Spot {
+                position,
+                axis,
+                intensity,
+                cos_total,
+                cos_start,
+            } => {
                 let d = *position - x;
                 let dist2 = d.length_squared();
                 let dist = dist2.sqrt();
                 let wi = d / dist;
                 let fall = Self::spot_falloff((-wi).dot(*axis), *cos_total, *cos_start);
-                (fall > 0.0).then(|| LightSample { wi, dist, li: *intensity * fall / dist2, pdf: 1.0, delta: true })
+                (fall > 0.0).then(|| LightSample {
+                    wi,
+                    dist,
+                    li: *intensity * fall / dist2,
+                    pdf: 1.0,
+                    delta: true,
+                })
             }
-            Light::Directional { dir, irradiance } => {
-                Some(LightSample { wi: -*dir, dist: f32::INFINITY, li: *irradiance, pdf: 1.0, delta: true })
-            }
+            Light::Directional { dir, irradiance } => Some(LightSample {
+                wi: -*dir,
+                dist: f32::INFINITY,
+                li: *irradiance,
+                pdf: 1.0,
+                delta: true,
+            }),
             Light::Background { radiance } => Some(LightSample {
                 wi: sampling::uniform_sphere(u),
                 dist: f32::INFINITY,
@@ -179,8 +217,17 @@ mod tests {
     #[test]
     fn spot_power_matches_numerical_integral() {
         let (ct, cs) = (30f32.to_radians().cos(), 25f32.to_radians().cos());
-        let light = Light::Spot { position: Vec3::ZERO, axis: Vec3::Z, intensity: Rgb::ONE, cos_total: ct, cos_start: cs };
-        let ctx = LightContext { shapes: &[], scene_radius: 1.0 };
+        let light = Light::Spot {
+            position: Vec3::ZERO,
+            axis: Vec3::Z,
+            intensity: Rgb::ONE,
+            cos_total: ct,
+            cos_start: cs,
+        };
+        let ctx = LightContext {
+            shapes: &[],
+            scene_radius: 1.0,
+        };
         // Midpoint rule over cos theta: 2 pi * integral of falloff d(cos).
         let n = 100_000;
         let integral: f64 = (0..n)

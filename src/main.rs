@@ -59,7 +59,11 @@ fn main() -> ExitCode {
         }
         Err(e) => {
             let text = e.to_string();
-            let line = text.lines().next().unwrap_or("bad command line").trim_start_matches("error: ");
+            let line = text
+                .lines()
+                .next()
+                .unwrap_or("bad command line")
+                .trim_start_matches("error: ");
             eprintln!("photon-render: command line: {line}");
             return ExitCode::from(2);
         }
@@ -74,7 +78,9 @@ fn main() -> ExitCode {
 }
 
 fn default_output(scene: &Path) -> PathBuf {
-    let stem = scene.file_stem().map_or_else(|| "render".into(), |s| s.to_string_lossy().into_owned());
+    let stem = scene
+        .file_stem()
+        .map_or_else(|| "render".into(), |s| s.to_string_lossy().into_owned());
     PathBuf::from(format!("{stem}.png"))
 }
 
@@ -91,7 +97,11 @@ fn run(cli: &Cli) -> Result<()> {
     let scene = scene::load(&cli.scene, &overrides)?;
     let load_seconds = start.elapsed().as_secs_f64();
 
-    let outputs = if cli.outputs.is_empty() { vec![default_output(&cli.scene)] } else { cli.outputs.clone() };
+    let outputs = if cli.outputs.is_empty() {
+        vec![default_output(&cli.scene)]
+    } else {
+        cli.outputs.clone()
+    };
     for out in &outputs {
         check_writable(out)?;
     }
@@ -109,7 +119,9 @@ fn run(cli: &Cli) -> Result<()> {
         .map_err(|e| Error::Usage(format!("--threads: cannot start {threads} threads: {e}")))?;
 
     if scene.render.integrator == IntegratorKind::Photon && !cli.quiet {
-        eprintln!("photon-render: note: the photon integrator is not implemented yet; rendering with the path tracer");
+        eprintln!(
+            "photon-render: note: the photon integrator is not implemented yet; rendering with the path tracer"
+        );
     }
     let bar = progress_bar(tile_count(&scene), cli.quiet);
     let render_start = Instant::now();
@@ -121,7 +133,10 @@ fn run(cli: &Cli) -> Result<()> {
         rendered.film.write(out, scene.render.exposure)?;
     }
     if rendered.stats.dropped_samples > 0 && !cli.quiet {
-        eprintln!("photon-render: note: dropped {} NaN or infinite samples", rendered.stats.dropped_samples);
+        eprintln!(
+            "photon-render: note: dropped {} NaN or infinite samples",
+            rendered.stats.dropped_samples
+        );
     }
 
     if let Some(path) = &cli.report {
@@ -141,13 +156,18 @@ fn run(cli: &Cli) -> Result<()> {
                     render: render_seconds,
                     total: start.elapsed().as_secs_f64(),
                 },
-                rays: Rays { camera: rendered.stats.rays.camera, total: rendered.stats.rays.total },
+                rays: Rays {
+                    camera: rendered.stats.rays.camera,
+                    total: rendered.stats.rays.total,
+                },
                 dropped_samples: rendered.stats.dropped_samples,
                 photons: PhotonMaps::default(),
             }],
         };
-        let json = serde_json::to_vec_pretty(&report)
-            .map_err(|e| Error::Output { path: path.clone(), msg: format!("cannot encode report: {e}") })?;
+        let json = serde_json::to_vec_pretty(&report).map_err(|e| Error::Output {
+            path: path.clone(),
+            msg: format!("cannot encode report: {e}"),
+        })?;
         write_atomically(path, &json)?;
     }
     Ok(())
@@ -155,7 +175,10 @@ fn run(cli: &Cli) -> Result<()> {
 
 fn check_report_path(path: &Path) -> Result<()> {
     if path.extension().and_then(|e| e.to_str()) != Some("json") {
-        return Err(Error::Output { path: path.to_path_buf(), msg: "a report must be a .json file".into() });
+        return Err(Error::Output {
+            path: path.to_path_buf(),
+            msg: "a report must be a .json file".into(),
+        });
     }
     // Same check as for images: the folder must take a new file.
     check_writable(&path.with_extension("png"))
@@ -166,7 +189,9 @@ fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
         return ProgressBar::hidden();
     }
     let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
-    if let Ok(style) = ProgressStyle::with_template("{msg:>10} [{bar:40}] {percent:>3}% {elapsed_precise} eta {eta}") {
+    if let Ok(style) = ProgressStyle::with_template(
+        "{msg:>10} [{bar:40}] {percent:>3}% {elapsed_precise} eta {eta}",
+    ) {
         bar.set_style(style.progress_chars("=> "));
     }
     bar.set_message("rendering");

@@ -96,5 +96,9 @@ fn render_pixel(scene: &Scene, x: u32, y: u32, stats: &mut RenderStats) -> Rgb {
             stats.dropped_samples += 1;
         }
     }
-    if kept == 0 { Rgb::ZERO } else { (sum / f64::from(kept)).as_vec3() }
+    if kept == 0 {
+        Rgb::ZERO
+    } else {
+        (sum / f64::from(kept)).as_vec3()
+    }
 }

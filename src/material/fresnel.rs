@@ -42,9 +42,19 @@ mod tests {
         // ((n - 1) / (n + 1))^2 = 0.04 for glass at normal incidence.
         assert!((dielectric(1.0, 1.0, 1.5) - 0.04).abs() < 1e-6);
         assert!((dielectric(1.0, 1.5, 1.0) - 0.04).abs() < 1e-6);
-        assert!((dielectric(0.0, 1.0, 1.5) - 1.0).abs() < 1e-6, "grazing reflects all");
-        assert_eq!(dielectric(0.5, 1.5, 1.0), 1.0, "beyond the critical angle (41.8 deg)");
-        assert!(dielectric(0.8, 1.0, 1.0).abs() < 1e-7, "index-matched interface is invisible");
+        assert!(
+            (dielectric(0.0, 1.0, 1.5) - 1.0).abs() < 1e-6,
+            "grazing reflects all"
+        );
+        assert_eq!(
+            dielectric(0.5, 1.5, 1.0),
+            1.0,
+            "beyond the critical angle (41.8 deg)"
+        );
+        assert!(
+            dielectric(0.8, 1.0, 1.0).abs() < 1e-7,
+            "index-matched interface is invisible"
+        );
         // Brewster's angle: the p-polarised part vanishes, so R = rs^2 / 2.
         let theta_b = 1.5f32.atan();
         let (ci, ct) = (theta_b.cos(), (std::f32::consts::FRAC_PI_2 - theta_b).cos());
@@ -59,6 +69,9 @@ mod tests {
         let sin_i = 0.6;
         let sin_t = (1.0 - wt.z * wt.z).sqrt();
         assert!((sin_i - 1.5 * sin_t).abs() < 1e-5 && wt.z < 0.0 && wt.x < 0.0);
-        assert!(refract(Vec3::new(0.8, 0.0, 0.6), Vec3::Z, 1.5).is_none(), "total internal reflection past 41.8 degrees");
+        assert!(
+            refract(Vec3::new(0.8, 0.0, 0.6), Vec3::Z, 1.5).is_none(),
+            "total internal reflection past 41.8 degrees"
+        );
     }
 }

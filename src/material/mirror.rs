@@ -14,7 +14,13 @@ pub struct Mirror {
 
 impl Mirror {
     pub(super) fn sample(&self, sh: &Shading, wo: Vec3) -> BsdfSample {
-        BsdfSample { wi: reflect(wo, sh.facing(wo)), weight: self.reflectance, pdf: 1.0, delta: true, radiance_scale: 1.0 }
+        BsdfSample {
+            wi: reflect(wo, sh.facing(wo)),
+            weight: self.reflectance,
+            pdf: 1.0,
+            delta: true,
+            radiance_scale: 1.0,
+        }
     }
 }
 
@@ -24,8 +30,13 @@ mod tests {
 
     #[test]
     fn reflects_about_the_normal() {
-        let m = Mirror { reflectance: Rgb::splat(0.9) };
-        let sh = Shading { n: Vec3::Z, ng: Vec3::Z };
+        let m = Mirror {
+            reflectance: Rgb::splat(0.9),
+        };
+        let sh = Shading {
+            n: Vec3::Z,
+            ng: Vec3::Z,
+        };
         let s = m.sample(&sh, Vec3::new(0.6, 0.0, 0.8));
         assert!((s.wi - Vec3::new(-0.6, 0.0, 0.8)).length() < 1e-6);
         assert!(s.delta && s.weight == Rgb::splat(0.9));

@@ -7,7 +7,7 @@ pub mod desc;
 
 pub use build::{Overrides, load};
 
-use crate::accel::{Accel, PrimGeom};
+use crate::accel::Accel;
 use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::light::{Light, LightContext};
@@ -160,7 +160,16 @@ impl Scene {
     /// Scene facts lights need.
     #[must_use]
     pub fn light_context(&self) -> LightContext<'_> {
-        LightContext { shapes: &self.geometry, scene_radius: self.bounding_radius() }
+        LightContext {
+            shapes: &self.geometry,
+            scene_radius: self.bounding_radius(),
+        }
+    }
+
+    /// The ray-intersection accelerator.
+    #[must_use]
+    pub fn accel(&self) -> &Accel {
+        &self.accel
     }
 
     /// Radius of a sphere around the bounds' centre enclosing them.
@@ -179,22 +188,20 @@ impl Scene {
     #[must_use]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         let h = self.accel.intersect(ray)?;
-        let prim = &self.accel.prims()[h.prim as usize];
+        let (shape, index) = self.accel.owner(h.prim);
         let p = ray.at(h.t);
-        let (ng, n) = match &prim.geom {
-            PrimGeom::Sphere(s) => {
+        let (ng, n) = match &self.geometry[shape as usize] {
+            Geometry::Sphere(s) => {
                 let n = (p - s.center) / s.radius;
                 (n, n)
             }
-            PrimGeom::Quad(q) => (q.normal, q.normal),
-            PrimGeom::Triangle(t) => {
-                let ng = t.cross().normalize();
-                let ns = match &self.geometry[prim.shape as usize] {
-                    Geometry::Mesh(m) => m.shading_normal(prim.index as usize, h.uv),
-                    _ => None,
-                };
+            Geometry::Quad(q) => (q.normal, q.normal),
+            Geometry::Mesh(m) => {
+                let ng = m.triangle(index as usize).cross().normalize();
                 // Keep the shading normal on the geometric front side.
-                let ns = ns.map_or(ng, |ns| if ns.dot(ng) < 0.0 { -ns } else { ns });
+                let ns = m
+                    .shading_normal(index as usize, h.uv)
+                    .map_or(ng, |ns| if ns.dot(ng) < 0.0 { -ns } else { ns });
                 (ng, ns)
             }
         };
@@ -203,7 +210,7 @@ impl Scene {
             p,
             shading: Shading { n, ng },
             front: ray.dir.dot(ng) < 0.0,
-            shape: prim.shape,
+            shape,
             prim: h.prim,
         })
     }
@@ -213,7 +220,11 @@ impl Scene {
     pub fn occluded(&self, from: &Hit, wi: Vec3, dist: f32) -> bool {
         let mut ray = spawn(from, wi);
         // Stop just short of the light's surface so it does not block itself.
-        ray.t_max = if dist.is_finite() { dist * (1.0 - 1e-4) } else { f32::INFINITY };
+        ray.t_max = if dist.is_finite() {
+            dist * (1.0 - 1e-4)
+        } else {
+            f32::INFINITY
+        };
         self.accel.occluded(&ray)
     }
 
@@ -238,7 +249,10 @@ impl Scene {
         if self.light_cdf.is_empty() {
             return None;
         }
-        let i = self.light_cdf.partition_point(|&c| c <= u).min(self.light_cdf.len() - 1);
+        let i = self
+            .light_cdf
+            .partition_point(|&c| c <= u)
+            .min(self.light_cdf.len() - 1);
         let p = self.light_pick_prob(i);
         (p > 0.0).then_some((i, p))
     }
@@ -254,5 +268,10 @@ impl Scene {
 /// A ray leaving the surface at `hit` in direction `dir`.
 #[must_use]
 pub fn spawn(hit: &Hit, dir: Vec3) -> Ray {
-    Ray { origin: hit.p, dir, t_max: f32::INFINITY, from_prim: hit.prim }
+    Ray {
+        origin: hit.p,
+        dir,
+        t_max: f32::INFINITY,
+        from_prim: hit.prim,
+    }
 }

@@ -15,8 +15,13 @@ pub fn scene(text: &str) -> Scene {
 
 /// Render on a rayon pool of `threads` threads.
 pub fn render(scene: &Scene, threads: usize) -> Film {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-    pool.install(|| photon_render::render::render(scene, &|_| {})).unwrap().film
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| photon_render::render::render(scene, &|_| {}))
+        .unwrap()
+        .film
 }
 
 /// The project root.

@@ -1,0 +1,345 @@
+//! The ray-intersection accelerator: a four-wide BVH ([`bvh4`], built from
+//! obvhs's BVH2) over every primitive of the scene.
+//!
+//! Primitives are stored in BVH leaf order, so the leaf index the traversal
+//! hands to the intersection callback is directly the primitive's slot: no
+//! indirection, and a leaf's triangles sit next to each other in memory.
+//! Triangles carry their intersection data precomputed (an affine map to
+//! the unit triangle), so a test reads one aligned 48-byte record.
+
+pub mod bvh4;
+
+use crate::math::{Mat3, NO_PRIM, Ray, Vec2, Vec3, Vec3A};
+use crate::shape::{Quad, Sphere, Triangle};
+use bvh4::Bvh4;
+use obvhs::aabb::Aabb;
+
+/// One primitive's geometry.
+#[derive(Debug, Clone, Copy)]
+pub enum PrimGeom {
+    /// A mesh triangle.
+    Triangle(Triangle),
+    /// A sphere.
+    Sphere(Sphere),
+    /// A parallelogram.
+    Quad(Quad),
+}
+
+/// A primitive: its geometry plus the shape it belongs to and, for a mesh
+/// triangle, the triangle's index in the mesh.
+#[derive(Debug, Clone, Copy)]
+pub struct Prim {
+    /// Geometry.
+    pub geom: PrimGeom,
+    /// Index of the owning shape.
+    pub shape: u32,
+    /// Index of the triangle within its mesh (0 for other shapes).
+    pub index: u32,
+}
+
+impl Prim {
+    /// Bounding box.
+    #[must_use]
+    pub fn aabb(&self) -> Aabb {
+        let (lo, hi) = match self.geom {
+            PrimGeom::Triangle(t) => {
+                let (a, b, c) = (t.v0, t.v0 + t.e1, t.v0 + t.e2);
+                (a.min(b).min(c), a.max(b).max(c))
+            }
+            PrimGeom::Sphere(s) => (
+                s.center - Vec3::splat(s.radius),
+                s.center + Vec3::splat(s.radius),
+            ),
+            PrimGeom::Quad(q) => {
+                let (a, b, c, d) = (
+                    q.origin,
+                    q.origin + q.u,
+                    q.origin + q.v,
+                    q.origin + q.u + q.v,
+                );
+                (a.min(b).min(c).min(d), a.max(b).max(c).max(d))
+            }
+        };
+        Aabb::new(Vec3A::from(lo), Vec3A::from(hi))
+    }
+}
+
+/// The closest hit of a ray: distance, primitive slot, parametric coordinates.
+#[derive(Debug, Clone, Copy)]
+pub struct PrimHit {
+    /// Distance along the ray.
+    pub t: f32,
+    /// Slot of the primitive (see [`Accel::owner`]).
+    pub prim: u32,
+    /// Barycentrics (triangle), (s, t) (quad), or zero (sphere).
+    pub uv: Vec2,
+}
+
+/// What a BVH slot holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+enum Kind {
+    Triangle,
+    Sphere,
+    Quad,
+}
+
+/// The hot data of one slot, one 48-byte record holding everything the
+/// intersection test reads.
+/// - Triangle: the rows of the linear map taking (e1, e2, e1 x e2) to the
+///   unit axes, then v0, so that x -> M (x - v0) takes the triangle to the
+///   unit triangle in the z = 0 plane; a test is three dot products with an
+///   early exit after the first (the distance). Subtracting v0 first keeps
+///   the precision of Möller–Trumbore for origins far from the triangle.
+/// - Quad: origin, u, v, and w = (u x v) / |u x v|^2.
+/// - Sphere: centre and radius.
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(16))]
+struct Slot([f32; 12]);
+
+impl Slot {
+    fn triangle(t: &Triangle) -> Self {
+        let inv = Mat3::from_cols(t.e1, t.e2, t.cross()).inverse();
+        let mut m = [0.0; 12];
+        for i in 0..3 {
+            m[i * 3..i * 3 + 3].copy_from_slice(&inv.row(i).to_array());
+        }
+        m[9..12].copy_from_slice(&t.v0.to_array());
+        Slot(m)
+    }
+
+    fn quad(q: &Quad) -> Self {
+        let mut m = [0.0; 12];
+        let w = q.u.cross(q.v) / q.u.cross(q.v).length_squared();
+        for (i, v) in [q.origin, q.u, q.v, w].iter().enumerate() {
+            m[i * 3..i * 3 + 3].copy_from_slice(&v.to_array());
+        }
+        Slot(m)
+    }
+
+    fn sphere(s: &Sphere) -> Self {
+        let mut m = [0.0; 12];
+        m[..3].copy_from_slice(&s.center.to_array());
+        m[3] = s.radius;
+        Slot(m)
+    }
+
+    fn vec(&self, i: usize) -> Vec3 {
+        Vec3::new(self.0[i * 3], self.0[i * 3 + 1], self.0[i * 3 + 2])
+    }
+
+    /// Quad test: the plane along w, then (s, t) in [0, 1]^2.
+    #[inline(always)]
+    fn hit_quad(&self, o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Option<(f32, Vec2)> {
+        let (origin, u, v, w) = (self.vec(0), self.vec(1), self.vec(2), self.vec(3));
+        let t = w.dot(origin - o) / w.dot(d);
+        if !(t > t_min && t < t_max) {
+            return None;
+        }
+        let p = o + t * d - origin;
+        let s = w.dot(p.cross(v));
+        let r = w.dot(u.cross(p));
+        ((0.0..=1.0).contains(&s) && (0.0..=1.0).contains(&r)).then_some((t, Vec2::new(s, r)))
+    }
+
+    /// The triangle test on the precomputed map.
+    #[inline(always)]
+    fn hit_triangle(&self, o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Option<(f32, Vec2)> {
+        let m = &self.0;
+        let s = o - Vec3::new(m[9], m[10], m[11]);
+        let row = |i: usize, v: Vec3| m[i * 3] * v.x + m[i * 3 + 1] * v.y + m[i * 3 + 2] * v.z;
+        let t = -row(2, s) / row(2, d);
+        if !(t > t_min && t < t_max) {
+            return None;
+        }
+        let b1 = row(0, s) + t * row(0, d);
+        if !(0.0..=1.0).contains(&b1) {
+            return None;
+        }
+        let b2 = row(1, s) + t * row(1, d);
+        (b2 >= 0.0 && b1 + b2 <= 1.0).then_some((t, Vec2::new(b1, b2)))
+    }
+}
+
+/// A BVH over primitives stored in leaf order.
+#[derive(Debug, Clone)]
+pub struct Accel {
+    bvh: Bvh4,
+    kinds: Vec<Kind>,
+    slots: Vec<Slot>,
+    /// (shape, index in mesh) of each slot.
+    owners: Vec<(u32, u32)>,
+}
+
+impl Accel {
+    /// Build the BVH and lay the primitives out in leaf order.
+    #[must_use]
+    pub fn build(prims: &[Prim]) -> Self {
+        let aabbs: Vec<Aabb> = prims.iter().map(Prim::aabb).collect();
+        let bvh = Bvh4::build(&aabbs);
+        let mut accel = Accel {
+            kinds: Vec::with_capacity(prims.len()),
+            slots: Vec::with_capacity(prims.len()),
+            owners: Vec::with_capacity(prims.len()),
+            bvh,
+        };
+        for &i in &accel.bvh.order {
+            let p = &prims[i as usize];
+            let (kind, slot) = match &p.geom {
+                PrimGeom::Triangle(t) => (Kind::Triangle, Slot::triangle(t)),
+                PrimGeom::Sphere(s) => (Kind::Sphere, Slot::sphere(s)),
+                PrimGeom::Quad(q) => (Kind::Quad, Slot::quad(q)),
+            };
+            accel.kinds.push(kind);
+            accel.slots.push(slot);
+            accel.owners.push((p.shape, p.index));
+        }
+        accel
+    }
+
+    /// (shape, triangle index within its mesh) of slot `prim`.
+    #[must_use]
+    pub fn owner(&self, prim: u32) -> (u32, u32) {
+        self.owners[prim as usize]
+    }
+
+    /// Distance and parametric coordinates of the hit of slot `id`;
+    /// `own` says the ray leaves this very primitive.
+    #[inline(always)]
+    fn hit_slot(
+        &self,
+        id: usize,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        own: bool,
+    ) -> Option<(f32, Vec2)> {
+        let slot = &self.slots[id];
+        match self.kinds[id] {
+            // A ray leaving a plane cannot hit that plane again.
+            Kind::Triangle if !own => slot.hit_triangle(ray.origin, ray.dir, t_min, t_max),
+            Kind::Quad if !own => slot.hit_quad(ray.origin, ray.dir, t_min, t_max),
+            Kind::Sphere => Sphere {
+                center: slot.vec(0),
+                radius: slot.0[3],
+            }
+            .intersect(ray.origin, ray.dir, t_min, t_max, own)
+            .map(|t| (t, Vec2::ZERO)),
+            _ => None,
+        }
+    }
+
+    /// Smallest distance counted as a hit: zero for rays leaving no surface,
+    /// a few ulps of the origin's magnitude otherwise (neighbouring
+    /// triangles of the one left behind).
+    fn t_min(ray: &Ray) -> f32 {
+        if ray.from_prim == NO_PRIM {
+            0.0
+        } else {
+            crate::math::spawn_epsilon(ray.origin)
+        }
+    }
+
+    /// The closest hit along `ray`, if any.
+    #[must_use]
+    pub fn intersect(&self, ray: &Ray) -> Option<PrimHit> {
+        let t_min = Self::t_min(ray);
+        let mut best: Option<PrimHit> = None;
+        self.bvh
+            .traverse(ray.origin, ray.dir, t_min, ray.t_max, false, |id, t_max| {
+                let (t, uv) = self.hit_slot(id, ray, t_min, t_max, id as u32 == ray.from_prim)?;
+                best = Some(PrimHit {
+                    t,
+                    prim: id as u32,
+                    uv,
+                });
+                Some(t)
+            });
+        best
+    }
+
+    /// Whether anything lies along `ray` closer than `ray.t_max`.
+    #[must_use]
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        let t_min = Self::t_min(ray);
+        self.bvh
+            .traverse(ray.origin, ray.dir, t_min, ray.t_max, true, |id, t_max| {
+                self.hit_slot(id, ray, t_min, t_max, id as u32 == ray.from_prim)
+                    .map(|(t, _)| t)
+            })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::{Pass, Rng, uniform_sphere};
+
+    /// Reference: test every primitive with the shape module's routines.
+    fn brute_force(prims: &[Prim], ray: &Ray) -> Option<f32> {
+        prims
+            .iter()
+            .filter_map(|p| match p.geom {
+                PrimGeom::Triangle(t) => t
+                    .intersect(ray.origin, ray.dir, 0.0, ray.t_max)
+                    .map(|h| h.0),
+                PrimGeom::Quad(q) => q
+                    .intersect(ray.origin, ray.dir, 0.0, ray.t_max)
+                    .map(|h| h.0),
+                PrimGeom::Sphere(s) => s.intersect(ray.origin, ray.dir, 0.0, ray.t_max, false),
+            })
+            .reduce(f32::min)
+    }
+
+    fn random_prims(rng: &mut Rng, n: u32) -> Vec<Prim> {
+        let mut prims = Vec::new();
+        for i in 0..n {
+            let c = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 10.0;
+            let a = uniform_sphere(rng.vec2()) * 0.5;
+            let b = uniform_sphere(rng.vec2()) * 0.5;
+            prims.push(Prim {
+                geom: PrimGeom::Triangle(Triangle::new(c, c + a, c + b)),
+                shape: 0,
+                index: i,
+            });
+        }
+        prims.push(Prim {
+            geom: PrimGeom::Sphere(Sphere {
+                center: Vec3::splat(5.0),
+                radius: 1.0,
+            }),
+            shape: 1,
+            index: 0,
+        });
+        let q = Quad::new(Vec3::ZERO, Vec3::X * 10.0, Vec3::Z * 10.0).unwrap();
+        prims.push(Prim {
+            geom: PrimGeom::Quad(q),
+            shape: 2,
+            index: 0,
+        });
+        prims
+    }
+
+    #[test]
+    fn bvh_agrees_with_brute_force() {
+        let mut rng = Rng::new(0, Pass::Test, 0, 0);
+        for n in [0, 1, 5, 2000] {
+            let prims = random_prims(&mut rng, n);
+            let accel = Accel::build(&prims);
+            for _ in 0..2000 {
+                let o = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 10.0;
+                let ray = Ray::new(o, uniform_sphere(rng.vec2()));
+                let got = accel.intersect(&ray).map(|h| h.t);
+                let want = brute_force(&prims, &ray);
+                // The BVH's triangle test (an affine map) and the reference
+                // (Möller–Trumbore) round differently: agree to 1e-5 relative.
+                match (got, want) {
+                    (Some(a), Some(b)) => assert!((a - b).abs() <= 1e-5 * b.max(1.0), "{a} vs {b}"),
+                    (a, b) => assert_eq!(a.is_some(), b.is_some(), "{a:?} vs {b:?}"),
+                }
+                let short = Ray { t_max: 3.0, ..ray };
+                assert_eq!(accel.occluded(&short), want.is_some_and(|t| t < 3.0));
+            }
+        }
+    }
+}

@@ -1,0 +1,342 @@
+//! The command line as a user meets it: bad input of every kind gives one
+//! clear line naming the file (and line and column where there is one),
+//! exit status 2, and no output file; good input renders identical bits at
+//! any thread count.
+
+mod common;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_photon-render");
+
+const GOOD: &str = r#"[render]
+integrator = "path"
+width = 8
+height = 8
+spp = 1
+[camera]
+position = [0, 0, 3]
+look_at = [0, 0, 0]
+[materials.m]
+type = "diffuse"
+[[shapes]]
+type = "sphere"
+center = [0, 0, 0]
+radius = 1
+material = "m"
+[[lights]]
+type = "point"
+position = [0, 2, 2]
+intensity = [1, 1, 1]
+"#;
+
+struct Run {
+    code: i32,
+    stderr: String,
+}
+
+fn run(dir: &Path, args: &[&str]) -> Run {
+    let out = Command::new(BIN)
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    Run {
+        code: out.status.code().unwrap_or(-1),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+/// Files in `dir` other than the scene files the test wrote.
+fn images_in(dir: &Path) -> Vec<PathBuf> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| !matches!(p.extension().and_then(|e| e.to_str()), Some("toml" | "obj")))
+        .collect()
+}
+
+/// Write `scene` as bad.toml (plus `extra` files), run the renderer on it
+/// with `args`, and check: exit 2, one line on stderr containing every
+/// string of `expect`, no image or temporary file left behind.
+fn rejects(scene: &str, extra: &[(&str, &str)], args: &[&str], expect: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("bad.toml"), scene).unwrap();
+    for (name, text) in extra {
+        std::fs::write(dir.path().join(name), text).unwrap();
+    }
+    let mut all = vec!["bad.toml", "-o", "out.png", "--quiet"];
+    all.extend_from_slice(args);
+    let r = run(dir.path(), &all);
+    assert_eq!(
+        r.code, 2,
+        "exit status for {expect:?}; stderr: {}",
+        r.stderr
+    );
+    assert_eq!(
+        r.stderr.trim_end().lines().count(),
+        1,
+        "one line: {}",
+        r.stderr
+    );
+    assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
+    for e in expect {
+        assert!(r.stderr.contains(e), "expected {e:?} in: {}", r.stderr);
+    }
+    assert!(
+        images_in(dir.path()).is_empty(),
+        "left behind: {:?}",
+        images_in(dir.path())
+    );
+}
+
+fn replace(from: &str, to: &str) -> String {
+    assert!(GOOD.contains(from), "{from}");
+    GOOD.replacen(from, to, 1)
+}
+
+#[test]
+fn the_good_scene_renders() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("good.toml"), GOOD).unwrap();
+    let r = run(dir.path(), &["good.toml", "--quiet"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(
+        dir.path().join("good.png").exists(),
+        "default output is SCENE-STEM.png"
+    );
+}
+
+#[test]
+fn malformed_toml() {
+    rejects(&replace("[camera]", "[camera"), &[], &[], &["bad.toml:6:"]);
+}
+
+#[test]
+fn unknown_key() {
+    rejects(
+        &replace("radius = 1", "radius = 1\nradiuss = 2"),
+        &[],
+        &[],
+        &["bad.toml:15:1", "radiuss"],
+    );
+}
+
+#[test]
+fn unknown_material() {
+    rejects(
+        &replace("material = \"m\"", "material = \"chrome\""),
+        &[],
+        &[],
+        &["bad.toml:15:12", "unknown material \"chrome\""],
+    );
+}
+
+#[test]
+fn missing_obj() {
+    let s = replace(
+        "type = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1",
+        "type = \"mesh\"\nfile = \"nope.obj\"",
+    );
+    rejects(&s, &[], &[], &["bad.toml:13:8", "nope.obj", "cannot open"]);
+}
+
+#[test]
+fn corrupt_obj() {
+    let s = replace(
+        "type = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1",
+        "type = \"mesh\"\nfile = \"junk.obj\"",
+    );
+    rejects(
+        &s,
+        &[("junk.obj", "v 0 0 zero\nv 1 0 0\nf 1 2 3\n")],
+        &[],
+        &["bad.toml:13:8", "junk.obj"],
+    );
+    rejects(
+        &s,
+        &[("junk.obj", "v 0 0 0\nv 1 0 0\nf 1 2 7\n")],
+        &[],
+        &["bad.toml:13:8", "junk.obj"],
+    );
+}
+
+#[test]
+fn nan_and_negative_radius() {
+    rejects(
+        &replace("radius = 1", "radius = nan"),
+        &[],
+        &[],
+        &["bad.toml:14:10", "finite"],
+    );
+    rejects(
+        &replace("radius = 1", "radius = -1"),
+        &[],
+        &[],
+        &["bad.toml:14:10", "positive"],
+    );
+    rejects(
+        &replace("position = [0, 0, 3]", "position = [0, inf, 3]"),
+        &[],
+        &[],
+        &["bad.toml:7:12", "finite"],
+    );
+}
+
+#[test]
+fn zero_area_quad() {
+    let s = replace(
+        "type = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1",
+        "type = \"quad\"\norigin = [0, 0, 0]\nedge_u = [1, 0, 0]\nedge_v = [2, 0, 0]",
+    );
+    rejects(&s, &[], &[], &["bad.toml:11:1", "zero area"]);
+}
+
+#[test]
+fn zero_spp_in_scene_and_on_the_command_line() {
+    rejects(
+        &replace("spp = 1", "spp = 0"),
+        &[],
+        &[],
+        &["bad.toml:5:7", "spp"],
+    );
+    rejects(GOOD, &[], &["--spp", "0"], &["--spp"]);
+}
+
+#[test]
+fn image_too_large() {
+    let s = replace("width = 8\nheight = 8", "width = 1000000\nheight = 1000000");
+    rejects(&s, &[], &[], &["bad.toml:3:9", "too large"]);
+    rejects(
+        GOOD,
+        &[],
+        &["--width", "1000000", "--height", "1000000"],
+        &["--width", "too large"],
+    );
+}
+
+#[test]
+fn unknown_and_unsupported_integrators() {
+    rejects(
+        &replace("integrator = \"path\"", "integrator = \"magic\""),
+        &[],
+        &[],
+        &["bad.toml:2:14", "magic"],
+    );
+    rejects(
+        &replace("integrator = \"path\"", "integrator = \"sppm\""),
+        &[],
+        &[],
+        &["bad.toml:2:14", "not supported yet"],
+    );
+    rejects(GOOD, &[], &["--integrator", "magic"], &["magic"]);
+}
+
+#[test]
+fn unsupported_features_are_rejected_not_ignored() {
+    let s = replace("type = \"diffuse\"", "type = \"ward\"");
+    rejects(&s, &[], &[], &["bad.toml:10:", "not supported yet"]);
+    let s = replace("material = \"m\"", "material = \"m\"\ninterior = \"fog\"");
+    rejects(&s, &[], &[], &["bad.toml:16:12", "not supported yet"]);
+}
+
+#[test]
+fn unwritable_output() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("good.toml"), GOOD).unwrap();
+    for out in ["no-such-folder/x.png", "x.jpg"] {
+        let r = run(dir.path(), &["good.toml", "-o", out, "--quiet"]);
+        assert_eq!(r.code, 2, "{}", r.stderr);
+        assert_eq!(r.stderr.trim_end().lines().count(), 1, "{}", r.stderr);
+        assert!(r.stderr.contains(out), "{}", r.stderr);
+    }
+    assert!(images_in(dir.path()).is_empty());
+}
+
+#[test]
+fn missing_scene_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = run(dir.path(), &["absent.toml", "--quiet"]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("absent.toml"), "{}", r.stderr);
+}
+
+#[test]
+fn same_bits_at_one_and_two_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::shared().join("scenes/cornell-caustics.toml");
+    let scene = scene.to_str().unwrap();
+    let mut bytes = Vec::new();
+    for threads in ["1", "2"] {
+        let out = format!("t{threads}.exr");
+        let r = run(
+            dir.path(),
+            &[
+                scene,
+                "--integrator",
+                "path",
+                "--width",
+                "48",
+                "--height",
+                "40",
+                "--spp",
+                "4",
+                "--threads",
+                threads,
+                "-o",
+                &out,
+                "--quiet",
+            ],
+        );
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        bytes.push(std::fs::read(dir.path().join(out)).unwrap());
+    }
+    assert_eq!(bytes[0], bytes[1]);
+}
+
+#[test]
+fn report_lists_the_image() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("good.toml"), GOOD).unwrap();
+    let r = run(
+        dir.path(),
+        &[
+            "good.toml",
+            "-o",
+            "a.png",
+            "-o",
+            "a.exr",
+            "--report",
+            "r.json",
+            "--quiet",
+            "--threads",
+            "1",
+        ],
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("r.json")).unwrap()).unwrap();
+    let img = &v["images"][0];
+    for key in [
+        "scene",
+        "integrator",
+        "width",
+        "height",
+        "spp",
+        "seed",
+        "threads",
+        "outputs",
+        "seconds",
+        "rays",
+        "photons",
+    ] {
+        assert!(!img[key].is_null(), "missing {key}");
+    }
+    assert_eq!(img["width"], 8);
+    assert_eq!(img["threads"], 1);
+    assert_eq!(img["rays"]["camera"], 64);
+    assert_eq!(img["outputs"].as_array().unwrap().len(), 2);
+    for key in ["load", "render", "total"] {
+        assert!(img["seconds"][key].as_f64().is_some(), "seconds.{key}");
+    }
+}

@@ -17,9 +17,7 @@ use std::hint::black_box;
 use std::path::Path;
 
 fn scene(name: &str) -> Scene {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenes")
-        .join(name);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name);
     load(&path, &Overrides::default()).unwrap()
 }
 
@@ -39,40 +37,19 @@ fn closest_hit(c: &mut Criterion) {
     // The bunny mesh alone: our accelerator (BVH4 over obvhs's BVH2, affine
     // triangle test) beside obvhs's CWBVH with its own triangle test.
     let s = scene("bunny.toml");
-    let Geometry::Mesh(mesh) = &s.geometry[0] else {
-        panic!("bunny.toml: shape 0 is the bunny")
-    };
+    let Geometry::Mesh(mesh) = &s.geometry[0] else { panic!("bunny.toml: shape 0 is the bunny") };
     let prims: Vec<Prim> = (0..mesh.triangles.len())
-        .map(|i| Prim {
-            geom: PrimGeom::Triangle(mesh.triangle(i)),
-            shape: 0,
-            index: i as u32,
-        })
+        .map(|i| Prim { geom: PrimGeom::Triangle(mesh.triangle(i)), shape: 0, index: i as u32 })
         .collect();
-    let (lo, hi) = mesh
-        .positions
-        .iter()
-        .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(l, h), p| {
-            (l.min(*p), h.max(*p))
-        });
+    let (lo, hi) = mesh.positions.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(l, h), p| (l.min(*p), h.max(*p)));
     let rays = random_rays_in(lo, hi, 100_000, 2);
     g.throughput(Throughput::Elements(rays.len() as u64));
     let accel = Accel::build(&prims);
-    g.bench_function("bunny", |b| {
-        b.iter(|| {
-            rays.iter()
-                .filter(|r| accel.intersect(black_box(r)).is_some())
-                .count()
-        })
-    });
+    g.bench_function("bunny", |b| b.iter(|| rays.iter().filter(|r| accel.intersect(black_box(r)).is_some()).count()));
     let tris: Vec<obvhs::triangle::Triangle> = (0..mesh.triangles.len())
         .map(|i| {
             let t = mesh.triangle(i);
-            obvhs::triangle::Triangle {
-                v0: t.v0.into(),
-                v1: (t.v0 + t.e1).into(),
-                v2: (t.v0 + t.e2).into(),
-            }
+            obvhs::triangle::Triangle { v0: t.v0.into(), v1: (t.v0 + t.e1).into(), v2: (t.v0 + t.e2).into() }
         })
         .collect();
     let cw = obvhs::cwbvh::builder::build_cwbvh_from_tris(
@@ -80,11 +57,7 @@ fn closest_hit(c: &mut Criterion) {
         obvhs::BvhBuildParams::medium_build(),
         &mut std::time::Duration::default(),
     );
-    let ordered: Vec<_> = cw
-        .primitive_indices
-        .iter()
-        .map(|&i| tris[i as usize])
-        .collect();
+    let ordered: Vec<_> = cw.primitive_indices.iter().map(|&i| tris[i as usize]).collect();
     g.bench_function("bunny-obvhs-cwbvh", |b| {
         b.iter(|| {
             rays.iter()
@@ -99,11 +72,7 @@ fn closest_hit(c: &mut Criterion) {
     let s = scene("cornell-box.toml");
     let rays = random_rays_in(s.bounds.0, s.bounds.1, 100_000, 1);
     g.bench_function("cornell-box", |b| {
-        b.iter(|| {
-            rays.iter()
-                .filter(|r| s.accel().intersect(black_box(r)).is_some())
-                .count()
-        })
+        b.iter(|| rays.iter().filter(|r| s.accel().intersect(black_box(r)).is_some()).count())
     });
     g.finish();
 }
@@ -123,12 +92,8 @@ fn path_samples(c: &mut Criterion) {
                     let mut sum = Vec3::ZERO;
                     for i in 0..n {
                         let mut rng = Rng::new(0, Pass::Camera, i, 0);
-                        let film = Vec2::new(
-                            rng.f32() * s.render.width as f32,
-                            rng.f32() * s.render.height as f32,
-                        );
-                        sum +=
-                            path::radiance(&s, s.camera.ray(film, rng.vec2()), &mut rng, &mut rays);
+                        let film = Vec2::new(rng.f32() * s.render.width as f32, rng.f32() * s.render.height as f32);
+                        sum += path::radiance(&s, s.camera.ray(film, rng.vec2()), &mut rng, &mut rays);
                     }
                     sum
                 },
@@ -168,11 +133,7 @@ mod baseline {
         mul(a, 1.0 / dot(a, a).sqrt())
     }
     fn cross(a: V, b: V) -> V {
-        [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ]
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
     }
     #[derive(Clone, Copy)]
     enum Kind {
@@ -191,45 +152,15 @@ mod baseline {
         Ball { r, c, e, col, kind }
     }
     const BALLS: [Ball; 9] = [
-        ball(
-            1e5,
-            [1e5 + 1.0, 40.8, 81.6],
-            [0.0; 3],
-            [0.75, 0.25, 0.25],
-            Kind::Diffuse,
-        ),
-        ball(
-            1e5,
-            [-1e5 + 99.0, 40.8, 81.6],
-            [0.0; 3],
-            [0.25, 0.25, 0.75],
-            Kind::Diffuse,
-        ),
+        ball(1e5, [1e5 + 1.0, 40.8, 81.6], [0.0; 3], [0.75, 0.25, 0.25], Kind::Diffuse),
+        ball(1e5, [-1e5 + 99.0, 40.8, 81.6], [0.0; 3], [0.25, 0.25, 0.75], Kind::Diffuse),
         ball(1e5, [50.0, 40.8, 1e5], [0.0; 3], [0.75; 3], Kind::Diffuse),
-        ball(
-            1e5,
-            [50.0, 40.8, -1e5 + 170.0],
-            [0.0; 3],
-            [0.0; 3],
-            Kind::Diffuse,
-        ),
+        ball(1e5, [50.0, 40.8, -1e5 + 170.0], [0.0; 3], [0.0; 3], Kind::Diffuse),
         ball(1e5, [50.0, 1e5, 81.6], [0.0; 3], [0.75; 3], Kind::Diffuse),
-        ball(
-            1e5,
-            [50.0, -1e5 + 81.6, 81.6],
-            [0.0; 3],
-            [0.75; 3],
-            Kind::Diffuse,
-        ),
+        ball(1e5, [50.0, -1e5 + 81.6, 81.6], [0.0; 3], [0.75; 3], Kind::Diffuse),
         ball(16.5, [27.0, 16.5, 47.0], [0.0; 3], [0.999; 3], Kind::Mirror),
         ball(16.5, [73.0, 16.5, 78.0], [0.0; 3], [0.999; 3], Kind::Glass),
-        ball(
-            600.0,
-            [50.0, 681.6 - 0.27, 81.6],
-            [12.0; 3],
-            [0.0; 3],
-            Kind::Diffuse,
-        ),
+        ball(600.0, [50.0, 681.6 - 0.27, 81.6], [12.0; 3], [0.0; 3], Kind::Diffuse),
     ];
     fn hit(o: V, d: V) -> Option<(f64, usize)> {
         let mut best: Option<(f64, usize)> = None;
@@ -256,8 +187,7 @@ mod baseline {
     }
     /// One camera path through a pseudo-random pixel.
     pub fn radiance_sample(i: u64) -> f64 {
-        let mut rng =
-            photon_render::sampling::Rng::new(9, photon_render::sampling::Pass::Test, i, 0);
+        let mut rng = photon_render::sampling::Rng::new(9, photon_render::sampling::Pass::Test, i, 0);
         let mut u = || f64::from(rng.f32());
         let cam_o = [50.0, 52.0, 295.6];
         let cam_d = norm([0.0, -0.042612, -1.0]);
@@ -289,17 +219,10 @@ mod baseline {
                     let (r1, r2) = (2.0 * std::f64::consts::PI * u(), u());
                     let r2s = r2.sqrt();
                     let w = nl;
-                    let a = if w[0].abs() > 0.1 {
-                        [0.0, 1.0, 0.0]
-                    } else {
-                        [1.0, 0.0, 0.0]
-                    };
+                    let a = if w[0].abs() > 0.1 { [0.0, 1.0, 0.0] } else { [1.0, 0.0, 0.0] };
                     let uu = norm(cross(a, w));
                     let v = cross(w, uu);
-                    d = norm(add(
-                        add(mul(uu, r1.cos() * r2s), mul(v, r1.sin() * r2s)),
-                        mul(w, (1.0 - r2).sqrt()),
-                    ));
+                    d = norm(add(add(mul(uu, r1.cos() * r2s), mul(v, r1.sin() * r2s)), mul(w, (1.0 - r2).sqrt())));
                 }
                 Kind::Mirror => d = sub(d, mul(n, 2.0 * dot(n, d))),
                 Kind::Glass => {

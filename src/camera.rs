@@ -88,8 +88,7 @@ impl Camera {
         let x = v.dot(self.right) / (z * self.aspect * self.tan_half);
         let y = v.dot(self.up) / (z * self.tan_half);
         let film = Vec2::new((x + 1.0) * 0.5 * self.width, (1.0 - y) * 0.5 * self.height);
-        (film.x >= 0.0 && film.y >= 0.0 && film.x < self.width && film.y < self.height)
-            .then_some(film)
+        (film.x >= 0.0 && film.y >= 0.0 && film.x < self.width && film.y < self.height).then_some(film)
     }
 }
 
@@ -99,16 +98,7 @@ mod tests {
 
     #[test]
     fn centre_ray_looks_at_target_and_projection_inverts_it() {
-        let cam = Camera::new(
-            Vec3::new(0.0, 0.0, 5.0),
-            Vec3::ZERO,
-            Vec3::Y,
-            40.0,
-            0.0,
-            5.0,
-            200,
-            100,
-        );
+        let cam = Camera::new(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 40.0, 0.0, 5.0, 200, 100);
         let r = cam.ray(Vec2::new(100.0, 50.0), Vec2::ZERO);
         assert!((r.dir - -Vec3::Z).length() < 1e-6);
         // The top edge of the image is fov/2 above the axis.

@@ -24,18 +24,10 @@ impl Format {
     /// # Errors
     /// An extension other than `.png` or `.exr`.
     pub fn of(path: &Path) -> Result<Self> {
-        match path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase)
-            .as_deref()
-        {
+        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
             Some("png") => Ok(Format::Png),
             Some("exr") => Ok(Format::Exr),
-            _ => Err(Error::Output {
-                path: path.to_path_buf(),
-                msg: "unknown image format (use .png or .exr)".into(),
-            }),
+            _ => Err(Error::Output { path: path.to_path_buf(), msg: "unknown image format (use .png or .exr)".into() }),
         }
     }
 }
@@ -59,17 +51,11 @@ impl Film {
     pub fn new(width: u32, height: u32) -> Result<Self> {
         let n = width as usize * height as usize;
         let mut pixels = Vec::new();
-        pixels.try_reserve_exact(n).map_err(|_| {
-            Error::Usage(format!(
-                "an image of {width} x {height} pixels is too large to allocate"
-            ))
-        })?;
+        pixels
+            .try_reserve_exact(n)
+            .map_err(|_| Error::Usage(format!("an image of {width} x {height} pixels is too large to allocate")))?;
         pixels.resize(n, Rgb::ZERO);
-        Ok(Film {
-            width,
-            height,
-            pixels,
-        })
+        Ok(Film { width, height, pixels })
     }
 
     /// Pixel (x, y).
@@ -94,10 +80,7 @@ impl Film {
     #[must_use]
     pub fn to_srgb8(&self, exposure: f32) -> Vec<u8> {
         let scale = exposure.exp2();
-        self.pixels
-            .iter()
-            .flat_map(|p| (*p * scale).to_array().map(to_srgb8))
-            .collect()
+        self.pixels.iter().flat_map(|p| (*p * scale).to_array().map(to_srgb8)).collect()
     }
 
     /// Encode in the format of `path`'s extension and write atomically.
@@ -123,10 +106,7 @@ impl Film {
         Image::from_channels((w, h), channels)
             .write()
             .to_buffered(&mut buf)
-            .map_err(|e| Error::Output {
-                path: path.to_path_buf(),
-                msg: format!("EXR encoding failed: {e}"),
-            })?;
+            .map_err(|e| Error::Output { path: path.to_path_buf(), msg: format!("EXR encoding failed: {e}") })?;
         Ok(buf.into_inner())
     }
 }
@@ -136,22 +116,15 @@ impl Film {
 /// # Errors
 /// Encoding failure (reported against `path`).
 pub fn encode_png(width: u32, height: u32, rgb: Vec<u8>, path: &Path) -> Result<Vec<u8>> {
-    let fail = |msg: String| Error::Output {
-        path: path.to_path_buf(),
-        msg,
-    };
-    let img = image::RgbImage::from_raw(width, height, rgb)
-        .ok_or_else(|| fail("pixel buffer size mismatch".into()))?;
+    let fail = |msg: String| Error::Output { path: path.to_path_buf(), msg };
+    let img = image::RgbImage::from_raw(width, height, rgb).ok_or_else(|| fail("pixel buffer size mismatch".into()))?;
     let mut buf = std::io::Cursor::new(Vec::new());
-    img.write_to(&mut buf, image::ImageFormat::Png)
-        .map_err(|e| fail(format!("PNG encoding failed: {e}")))?;
+    img.write_to(&mut buf, image::ImageFormat::Png).map_err(|e| fail(format!("PNG encoding failed: {e}")))?;
     Ok(buf.into_inner())
 }
 
 fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map_or_else(|| "image".into(), |n| n.to_string_lossy().into_owned());
+    let name = path.file_name().map_or_else(|| "image".into(), |n| n.to_string_lossy().into_owned());
     path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }
 
@@ -169,10 +142,7 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     })();
     result.map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
-        Error::Output {
-            path: path.to_path_buf(),
-            msg: e.to_string(),
-        }
+        Error::Output { path: path.to_path_buf(), msg: e.to_string() }
     })
 }
 
@@ -185,16 +155,10 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
 pub fn check_writable(path: &Path) -> Result<()> {
     Format::of(path)?;
     if path.is_dir() {
-        return Err(Error::Output {
-            path: path.to_path_buf(),
-            msg: "is a folder".into(),
-        });
+        return Err(Error::Output { path: path.to_path_buf(), msg: "is a folder".into() });
     }
     let tmp = temp_path(path);
-    std::fs::File::create(&tmp).map_err(|e| Error::Output {
-        path: path.to_path_buf(),
-        msg: e.to_string(),
-    })?;
+    std::fs::File::create(&tmp).map_err(|e| Error::Output { path: path.to_path_buf(), msg: e.to_string() })?;
     let _ = std::fs::remove_file(&tmp);
     Ok(())
 }
@@ -217,9 +181,7 @@ mod tests {
         let img = exr::prelude::read_first_rgba_layer_from_file(
             &exr_path,
             |res, _| vec![[0f32; 3]; res.width() * res.height()],
-            |px: &mut Vec<[f32; 3]>, pos, (r, g, b, _a): (f32, f32, f32, f32)| {
-                px[pos.y() * 3 + pos.x()] = [r, g, b]
-            },
+            |px: &mut Vec<[f32; 3]>, pos, (r, g, b, _a): (f32, f32, f32, f32)| px[pos.y() * 3 + pos.x()] = [r, g, b],
         )
         .unwrap();
         assert_eq!(img.layer_data.channel_data.pixels[4], [0.25, 0.5, 2.0]);

@@ -4,7 +4,7 @@
 //! lights in proportion to it).
 
 use crate::color::{Rgb, luminance};
-use crate::math::{Vec2, Vec3};
+use crate::math::{Frame, Vec2, Vec3};
 use crate::sampling;
 use crate::shape::Geometry;
 use std::f32::consts::PI;
@@ -69,6 +69,21 @@ pub struct LightSample {
     pub delta: bool,
 }
 
+/// A photon leaving a light: where, which way, and its flux before the
+/// division by the number of photons (and the light's pick probability).
+#[derive(Debug, Clone, Copy)]
+pub struct Emission {
+    /// Start point.
+    pub origin: Vec3,
+    /// Unit direction of travel.
+    pub dir: Vec3,
+    /// Flux carried (W), as if this were the only photon.
+    pub power: Rgb,
+    /// The emitting surface (shape, triangle index) for area lights, so the
+    /// photon's ray can leave it without hitting it.
+    pub surface: Option<(u32, u32)>,
+}
+
 /// Scene-wide facts lights need: shapes (for area lights) and the bounding
 /// sphere (for distant lights).
 #[derive(Debug, Clone, Copy)]
@@ -77,6 +92,8 @@ pub struct LightContext<'a> {
     pub shapes: &'a [Geometry],
     /// Radius of the scene's bounding sphere.
     pub scene_radius: f32,
+    /// Centre of the scene's bounding sphere.
+    pub scene_center: Vec3,
 }
 
 impl Light {
@@ -102,19 +119,12 @@ impl Light {
             Light::Point { intensity, .. } => 4.0 * PI * *intensity,
             // The smooth step in cos theta integrates to one half of its
             // width, so the power is exact.
-            Light::Spot {
-                intensity,
-                cos_total,
-                cos_start,
-                ..
-            } => 2.0 * PI * (1.0 - 0.5 * (cos_start + cos_total)) * *intensity,
-            Light::Directional { irradiance, .. } => {
-                PI * ctx.scene_radius * ctx.scene_radius * *irradiance
+            Light::Spot { intensity, cos_total, cos_start, .. } => {
+                2.0 * PI * (1.0 - 0.5 * (cos_start + cos_total)) * *intensity
             }
+            Light::Directional { irradiance, .. } => PI * ctx.scene_radius * ctx.scene_radius * *irradiance,
             // Flux into the bounding sphere: pi L per unit area over 4 pi R^2.
-            Light::Background { radiance } => {
-                4.0 * PI * PI * ctx.scene_radius * ctx.scene_radius * *radiance
-            }
+            Light::Background { radiance } => 4.0 * PI * PI * ctx.scene_radius * ctx.scene_radius * *radiance,
         }
     }
 
@@ -137,56 +147,25 @@ impl Light {
                 if sp.n.dot(wi) >= 0.0 || pdf <= 0.0 || !pdf.is_finite() {
                     return None;
                 }
-                Some(LightSample {
-                    wi,
-                    dist,
-                    li: *emission,
-                    pdf,
-                    delta: false,
-                })
+                Some(LightSample { wi, dist, li: *emission, pdf, delta: false })
             }
-            Light::Point {
-                position,
-                intensity,
-            } => {
+            Light::Point { position, intensity } => {
                 let d = *position - x;
                 let dist2 = d.length_squared();
                 let dist = dist2.sqrt();
-                Some(LightSample {
-                    wi: d / dist,
-                    dist,
-                    li: *intensity / dist2,
-                    pdf: 1.0,
-                    delta: true,
-                })
+                Some(LightSample { wi: d / dist, dist, li: *intensity / dist2, pdf: 1.0, delta: true })
             }
-            Light::Spot {
-                position,
-                axis,
-                intensity,
-                cos_total,
-                cos_start,
-            } => {
+            Light::Spot { position, axis, intensity, cos_total, cos_start } => {
                 let d = *position - x;
                 let dist2 = d.length_squared();
                 let dist = dist2.sqrt();
                 let wi = d / dist;
                 let fall = Self::spot_falloff((-wi).dot(*axis), *cos_total, *cos_start);
-                (fall > 0.0).then(|| LightSample {
-                    wi,
-                    dist,
-                    li: *intensity * fall / dist2,
-                    pdf: 1.0,
-                    delta: true,
-                })
+                (fall > 0.0).then(|| LightSample { wi, dist, li: *intensity * fall / dist2, pdf: 1.0, delta: true })
             }
-            Light::Directional { dir, irradiance } => Some(LightSample {
-                wi: -*dir,
-                dist: f32::INFINITY,
-                li: *irradiance,
-                pdf: 1.0,
-                delta: true,
-            }),
+            Light::Directional { dir, irradiance } => {
+                Some(LightSample { wi: -*dir, dist: f32::INFINITY, li: *irradiance, pdf: 1.0, delta: true })
+            }
             Light::Background { radiance } => Some(LightSample {
                 wi: sampling::uniform_sphere(u),
                 dist: f32::INFINITY,
@@ -194,6 +173,83 @@ impl Light {
                 pdf: sampling::UNIFORM_SPHERE_PDF,
                 delta: false,
             }),
+        }
+    }
+
+    /// The emission direction for primary sample `u` of the lights whose
+    /// direction distribution is fixed in space (point, spot, and quad area
+    /// lights, whose normal is constant), else `None`. Projection maps mark
+    /// cells of this `u` square.
+    #[must_use]
+    pub fn emission_dir(&self, ctx: &LightContext, u: Vec2) -> Option<Vec3> {
+        match self {
+            Light::Point { .. } => Some(sampling::uniform_sphere(u)),
+            Light::Spot { axis, cos_total, .. } => {
+                Some(Frame::from_normal(*axis).to_world(sampling::uniform_cone(u, *cos_total)))
+            }
+            Light::Area { shape, .. } => match &ctx.shapes[*shape as usize] {
+                Geometry::Quad(q) => Some(Frame::from_normal(q.normal).to_world(sampling::cosine_hemisphere(u))),
+                _ => None,
+            },
+            Light::Directional { .. } | Light::Background { .. } => None,
+        }
+    }
+
+    /// The disc distant lights emit from: centre, unit normal (the direction
+    /// of travel), radius. Photon origins are `center + radius * disk(u)`.
+    #[must_use]
+    pub fn emission_disc(ctx: &LightContext, dir: Vec3) -> (Vec3, Vec3, f32) {
+        (ctx.scene_center - dir * ctx.scene_radius, dir, ctx.scene_radius)
+    }
+
+    /// Emit a photon: `u_pos` picks the start point, `u_dir` the direction.
+    #[must_use]
+    pub fn sample_le(&self, ctx: &LightContext, u_pos: Vec2, u_dir: Vec2) -> Option<Emission> {
+        let disc_point = |dir: Vec3| {
+            let (c, n, r) = Self::emission_disc(ctx, dir);
+            let f = Frame::from_normal(n);
+            let d = sampling::concentric_disk(u_pos) * r;
+            c + f.x * d.x + f.y * d.y
+        };
+        match self {
+            Light::Area { shape, emission } => {
+                let g = &ctx.shapes[*shape as usize];
+                let sp = g.sample_area(u_pos);
+                // Cosine-weighted about the front normal: Le cos / (pdf_A pdf_w) = Le pi A.
+                let dir = match self.emission_dir(ctx, u_dir) {
+                    Some(d) => d,
+                    None => Frame::from_normal(sp.n).to_world(sampling::cosine_hemisphere(u_dir)),
+                };
+                Some(Emission {
+                    origin: sp.p,
+                    dir,
+                    power: *emission * PI * g.area(),
+                    surface: Some((*shape, sp.index)),
+                })
+            }
+            Light::Point { position, intensity } => Some(Emission {
+                origin: *position,
+                dir: sampling::uniform_sphere(u_dir),
+                power: 4.0 * PI * *intensity,
+                surface: None,
+            }),
+            Light::Spot { position, axis, intensity, cos_total, cos_start } => {
+                let dir = Frame::from_normal(*axis).to_world(sampling::uniform_cone(u_dir, *cos_total));
+                let fall = Self::spot_falloff(dir.dot(*axis), *cos_total, *cos_start);
+                let power = *intensity * fall * (2.0 * PI * (1.0 - cos_total));
+                (fall > 0.0).then_some(Emission { origin: *position, dir, power, surface: None })
+            }
+            Light::Directional { dir, irradiance } => Some(Emission {
+                origin: disc_point(*dir),
+                dir: *dir,
+                power: *irradiance * PI * ctx.scene_radius * ctx.scene_radius,
+                surface: None,
+            }),
+            Light::Background { radiance } => {
+                let dir = sampling::uniform_sphere(u_dir);
+                let area = PI * ctx.scene_radius * ctx.scene_radius;
+                Some(Emission { origin: disc_point(dir), dir, power: *radiance * area * 4.0 * PI, surface: None })
+            }
         }
     }
 
@@ -217,17 +273,9 @@ mod tests {
     #[test]
     fn spot_power_matches_numerical_integral() {
         let (ct, cs) = (30f32.to_radians().cos(), 25f32.to_radians().cos());
-        let light = Light::Spot {
-            position: Vec3::ZERO,
-            axis: Vec3::Z,
-            intensity: Rgb::ONE,
-            cos_total: ct,
-            cos_start: cs,
-        };
-        let ctx = LightContext {
-            shapes: &[],
-            scene_radius: 1.0,
-        };
+        let light =
+            Light::Spot { position: Vec3::ZERO, axis: Vec3::Z, intensity: Rgb::ONE, cos_total: ct, cos_start: cs };
+        let ctx = LightContext { shapes: &[], scene_radius: 1.0, scene_center: Vec3::ZERO };
         // Midpoint rule over cos theta: 2 pi * integral of falloff d(cos).
         let n = 100_000;
         let integral: f64 = (0..n)

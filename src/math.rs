@@ -27,12 +27,7 @@ impl Ray {
     /// A ray of unbounded length that leaves no surface.
     #[must_use]
     pub fn new(origin: Vec3, dir: Vec3) -> Self {
-        Ray {
-            origin,
-            dir,
-            t_max: f32::INFINITY,
-            from_prim: NO_PRIM,
-        }
+        Ray { origin, dir, t_max: f32::INFINITY, from_prim: NO_PRIM }
     }
 
     /// The point at distance `t`.
@@ -99,12 +94,7 @@ mod tests {
 
     #[test]
     fn frames_are_orthonormal() {
-        for n in [
-            Vec3::Z,
-            -Vec3::Z,
-            Vec3::X,
-            Vec3::new(0.3, -0.5, 0.8).normalize(),
-        ] {
+        for n in [Vec3::Z, -Vec3::Z, Vec3::X, Vec3::new(0.3, -0.5, 0.8).normalize()] {
             let f = Frame::from_normal(n);
             assert!((f.x.length() - 1.0).abs() < 1e-5);
             assert!((f.y.length() - 1.0).abs() < 1e-5);

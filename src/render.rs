@@ -7,10 +7,12 @@
 use crate::color::Rgb;
 use crate::error::Result;
 use crate::film::Film;
+use crate::integrator::photon::{Scratch, radiance_direct};
 use crate::integrator::{RayCount, path};
 use crate::math::Vec2;
+use crate::photon::PhotonMaps;
 use crate::sampling::{Pass, Rng};
-use crate::scene::Scene;
+use crate::scene::{Gather, IntegratorKind, Scene};
 use rayon::prelude::*;
 
 /// Tile edge in pixels.
@@ -40,12 +42,12 @@ pub fn tile_count(scene: &Scene) -> u64 {
     u64::from(scene.render.width.div_ceil(TILE)) * u64::from(scene.render.height.div_ceil(TILE))
 }
 
-/// Render `scene` with its integrator on the current rayon pool, calling
-/// `progress(1)` after each tile.
+/// Render `scene` with its integrator (the photon integrator reads
+/// `maps`) on the current rayon pool, calling `progress(1)` after each tile.
 ///
 /// # Errors
 /// When the film cannot be allocated.
-pub fn render(scene: &Scene, progress: &(dyn Fn(u64) + Sync)) -> Result<Rendered> {
+pub fn render(scene: &Scene, maps: &PhotonMaps, progress: &(dyn Fn(u64) + Sync)) -> Result<Rendered> {
     let (w, h) = (scene.render.width, scene.render.height);
     let mut film = Film::new(w, h)?;
     let (tx, ty) = (w.div_ceil(TILE), h.div_ceil(TILE));
@@ -55,10 +57,11 @@ pub fn render(scene: &Scene, progress: &(dyn Fn(u64) + Sync)) -> Result<Rendered
             let (x0, y0) = ((t % tx) * TILE, (t / tx) * TILE);
             let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
             let mut stats = RenderStats::default();
+            let mut scratch = Scratch::default();
             let mut px = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
             for y in y0..y1 {
                 for x in x0..x1 {
-                    px.push(render_pixel(scene, x, y, &mut stats));
+                    px.push(render_pixel(scene, maps, x, y, &mut stats, &mut scratch));
                 }
             }
             progress(1);
@@ -79,7 +82,14 @@ pub fn render(scene: &Scene, progress: &(dyn Fn(u64) + Sync)) -> Result<Rendered
 }
 
 /// The mean of pixel (x, y)'s samples.
-fn render_pixel(scene: &Scene, x: u32, y: u32, stats: &mut RenderStats) -> Rgb {
+fn render_pixel(
+    scene: &Scene,
+    maps: &PhotonMaps,
+    x: u32,
+    y: u32,
+    stats: &mut RenderStats,
+    scratch: &mut Scratch,
+) -> Rgb {
     let pixel = u64::from(y) * u64::from(scene.render.width) + u64::from(x);
     let mut sum = glam::DVec3::ZERO;
     let mut kept = 0u32;
@@ -88,7 +98,12 @@ fn render_pixel(scene: &Scene, x: u32, y: u32, stats: &mut RenderStats) -> Rgb {
         let film = Vec2::new(x as f32 + rng.f32(), y as f32 + rng.f32());
         let ray = scene.camera.ray(film, rng.vec2());
         stats.rays.camera += 1;
-        let l = path::radiance(scene, ray, &mut rng, &mut stats.rays);
+        let l = match (scene.render.integrator, scene.photons.gather) {
+            (IntegratorKind::Photon, Gather::Direct) => {
+                radiance_direct(scene, maps, ray, &mut rng, &mut stats.rays, scratch)
+            }
+            _ => path::radiance(scene, ray, &mut rng, &mut stats.rays),
+        };
         if l.is_finite() {
             sum += l.as_dvec3();
             kept += 1;
@@ -96,9 +111,38 @@ fn render_pixel(scene: &Scene, x: u32, y: u32, stats: &mut RenderStats) -> Rgb {
             stats.dropped_samples += 1;
         }
     }
-    if kept == 0 {
-        Rgb::ZERO
-    } else {
-        (sum / f64::from(kept)).as_vec3()
+    if kept == 0 { Rgb::ZERO } else { (sum / f64::from(kept)).as_vec3() }
+}
+
+/// Jensen's photon-map picture: each photon of `map` the camera can see, as
+/// a dot of its colour at full brightness, on black.
+///
+/// # Errors
+/// When the film cannot be allocated.
+pub fn show_photons(scene: &Scene, map: &crate::photon::PhotonMap) -> Result<Film> {
+    let mut film = Film::new(scene.render.width, scene.render.height)?;
+    let eye = scene.camera.position();
+    let dots: Vec<Option<(usize, Rgb)>> = map
+        .photons()
+        .par_iter()
+        .map(|ph| {
+            let p = ph.pos();
+            let film_pos = scene.camera.project(p)?;
+            let to = p - eye;
+            let dist = to.length();
+            let ray = crate::math::Ray::new(eye, to / dist);
+            // Visible if nothing is hit clearly before the photon.
+            if scene.intersect(&ray).is_some_and(|h| h.t < dist * (1.0 - 1e-3)) {
+                return None;
+            }
+            let c = ph.flux();
+            let m = c.max_element();
+            let pixel = film_pos.y as usize * scene.render.width as usize + film_pos.x as usize;
+            (m > 0.0).then(|| (pixel, c / m))
+        })
+        .collect();
+    for (pixel, c) in dots.into_iter().flatten() {
+        film.pixels[pixel] = film.pixels[pixel].max(c);
     }
+    Ok(film)
 }

@@ -88,11 +88,8 @@ pub fn concentric_disk(u: Vec2) -> Vec2 {
     if o.x == 0.0 && o.y == 0.0 {
         return Vec2::ZERO;
     }
-    let (r, theta) = if o.x.abs() > o.y.abs() {
-        (o.x, PI / 4.0 * (o.y / o.x))
-    } else {
-        (o.y, PI / 2.0 - PI / 4.0 * (o.x / o.y))
-    };
+    let (r, theta) =
+        if o.x.abs() > o.y.abs() { (o.x, PI / 4.0 * (o.y / o.x)) } else { (o.y, PI / 2.0 - PI / 4.0 * (o.x / o.y)) };
     r * Vec2::new(theta.cos(), theta.sin())
 }
 
@@ -145,15 +142,9 @@ mod tests {
 
     #[test]
     fn streams_are_deterministic_and_distinct() {
-        let a: Vec<f32> = (0..4)
-            .scan(Rng::new(7, Pass::Camera, 3, 1), |r, _| Some(r.f32()))
-            .collect();
-        let b: Vec<f32> = (0..4)
-            .scan(Rng::new(7, Pass::Camera, 3, 1), |r, _| Some(r.f32()))
-            .collect();
-        let c: Vec<f32> = (0..4)
-            .scan(Rng::new(7, Pass::Camera, 3, 2), |r, _| Some(r.f32()))
-            .collect();
+        let a: Vec<f32> = (0..4).scan(Rng::new(7, Pass::Camera, 3, 1), |r, _| Some(r.f32())).collect();
+        let b: Vec<f32> = (0..4).scan(Rng::new(7, Pass::Camera, 3, 1), |r, _| Some(r.f32())).collect();
+        let c: Vec<f32> = (0..4).scan(Rng::new(7, Pass::Camera, 3, 2), |r, _| Some(r.f32())).collect();
         assert_eq!(a, b);
         assert_ne!(a, c);
     }
@@ -178,10 +169,7 @@ mod tests {
         // E[cos] under pdf cos/pi is 2/3, variance 1/2 - 4/9 = 1/18.
         let n = 100_000;
         let mut rng = Rng::new(2, Pass::Test, 0, 0);
-        let mean: f64 = (0..n)
-            .map(|_| f64::from(cosine_hemisphere(rng.vec2()).z))
-            .sum::<f64>()
-            / n as f64;
+        let mean: f64 = (0..n).map(|_| f64::from(cosine_hemisphere(rng.vec2()).z)).sum::<f64>() / n as f64;
         let se = (1.0 / 18.0 / n as f64).sqrt();
         assert!((mean - 2.0 / 3.0).abs() < 5.0 * se, "{mean}");
     }

@@ -33,14 +33,7 @@ impl Sphere {
     /// a ray cannot hit the sphere again unless it heads inward, and then
     /// only at the far end of the chord: no epsilon is needed.
     #[must_use]
-    pub fn intersect(
-        &self,
-        o: Vec3,
-        d: Vec3,
-        t_min: f32,
-        t_max: f32,
-        on_surface: bool,
-    ) -> Option<f32> {
+    pub fn intersect(&self, o: Vec3, d: Vec3, t_min: f32, t_max: f32, on_surface: bool) -> Option<f32> {
         let f = o - self.center;
         let b = -f.dot(d);
         if on_surface && b <= 0.0 {
@@ -114,14 +107,7 @@ impl Quad {
         if !(area > 0.0 && area.is_finite()) || area < 1e-12 * u.length() * v.length() {
             return None;
         }
-        Some(Quad {
-            origin,
-            u,
-            v,
-            normal: n / area,
-            w: n / n.length_squared(),
-            area,
-        })
+        Some(Quad { origin, u, v, normal: n / area, w: n / n.length_squared(), area })
     }
 
     /// Intersection distance in (`t_min`, `t_max`) and the (s, t) coordinates.
@@ -163,11 +149,7 @@ impl Triangle {
     /// From three vertices.
     #[must_use]
     pub fn new(a: Vec3, b: Vec3, c: Vec3) -> Self {
-        Triangle {
-            v0: a,
-            e1: b - a,
-            e2: c - a,
-        }
+        Triangle { v0: a, e1: b - a, e2: c - a }
     }
 
     /// Möller–Trumbore: distance in (`t_min`, `t_max`) and barycentrics
@@ -220,12 +202,7 @@ impl Mesh {
     /// triangle is left.
     #[must_use]
     pub fn new(positions: Vec<Vec3>, normals: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Option<Self> {
-        let mut mesh = Mesh {
-            positions,
-            normals,
-            triangles: Vec::new(),
-            area_cdf: Vec::new(),
-        };
+        let mut mesh = Mesh { positions, normals, triangles: Vec::new(), area_cdf: Vec::new() };
         let mut total = 0.0f64;
         for tri in triangles {
             let area = 0.5 * mesh.triangle_of(tri).cross().length();
@@ -274,18 +251,11 @@ impl Mesh {
     pub fn sample_area(&self, u: Vec2) -> (usize, Vec2) {
         let total = self.area();
         let target = u.x * total;
-        let i = self
-            .area_cdf
-            .partition_point(|&c| c <= target)
-            .min(self.triangles.len() - 1);
+        let i = self.area_cdf.partition_point(|&c| c <= target).min(self.triangles.len() - 1);
         let lo = if i == 0 { 0.0 } else { self.area_cdf[i - 1] };
         let width = self.area_cdf[i] - lo;
         // Reuse the fraction of u.x inside the chosen triangle's interval.
-        let ux = if width > 0.0 {
-            ((target - lo) / width).clamp(0.0, 1.0 - f32::EPSILON)
-        } else {
-            0.5
-        };
+        let ux = if width > 0.0 { ((target - lo) / width).clamp(0.0, 1.0 - f32::EPSILON) } else { 0.5 };
         (i, sampling::uniform_triangle(Vec2::new(ux, u.y)))
     }
 }
@@ -308,6 +278,8 @@ pub struct SurfacePoint {
     pub p: Vec3,
     /// Unit geometric normal (front side).
     pub n: Vec3,
+    /// For a mesh, the triangle it lies on (0 otherwise).
+    pub index: u32,
 }
 
 impl Geometry {
@@ -327,22 +299,13 @@ impl Geometry {
         match self {
             Geometry::Sphere(s) => {
                 let n = sampling::uniform_sphere(u);
-                SurfacePoint {
-                    p: s.center + s.radius * n,
-                    n,
-                }
+                SurfacePoint { p: s.center + s.radius * n, n, index: 0 }
             }
-            Geometry::Quad(q) => SurfacePoint {
-                p: q.point(u),
-                n: q.normal,
-            },
+            Geometry::Quad(q) => SurfacePoint { p: q.point(u), n: q.normal, index: 0 },
             Geometry::Mesh(m) => {
                 let (i, b) = m.sample_area(u);
                 let t = m.triangle(i);
-                SurfacePoint {
-                    p: t.v0 + b.x * t.e1 + b.y * t.e2,
-                    n: t.cross().normalize(),
-                }
+                SurfacePoint { p: t.v0 + b.x * t.e1 + b.y * t.e2, n: t.cross().normalize(), index: i as u32 }
             }
         }
     }
@@ -367,7 +330,7 @@ impl Geometry {
             let ds = dc * cos_t - (s.radius * s.radius - dc * dc * sin2).max(0.0).sqrt();
             let p = x + w * ds;
             let n = ((p - s.center) / s.radius).normalize();
-            return Some((SurfacePoint { p, n }, 1.0 / (2.0 * PI * one_minus_cos)));
+            return Some((SurfacePoint { p, n, index: 0 }, 1.0 / (2.0 * PI * one_minus_cos)));
         }
         let sp = self.sample_area(u);
         let pdf = area_to_solid_angle(1.0 / self.area(), x, sp.p, sp.n)?;
@@ -430,10 +393,7 @@ mod tests {
     fn huge_spheres_stay_precise_in_f32() {
         // smallpt's left wall (radius 1e5) seen from inside the room.
         let c = [1e5 + 1.0, 40.8, 81.6];
-        let s = Sphere {
-            center: Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32),
-            radius: 1e5,
-        };
+        let s = Sphere { center: Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32), radius: 1e5 };
         let o = [50.0, 52.0, 100.0];
         let mut rng = sampling::Rng::new(0, sampling::Pass::Test, 0, 0);
         for _ in 0..1000 {
@@ -442,98 +402,48 @@ mod tests {
                 continue; // heading away from the wall: hits it only ~2e5 away
             }
             let o32 = Vec3::new(o[0] as f32, o[1] as f32, o[2] as f32);
-            let t = s
-                .intersect(o32, dir, 0.0, f32::INFINITY, false)
-                .expect("inside the sphere: must hit");
-            let reference = sphere_t_f64(
-                c,
-                1e5,
-                o,
-                [f64::from(dir.x), f64::from(dir.y), f64::from(dir.z)],
-            );
+            let t = s.intersect(o32, dir, 0.0, f32::INFINITY, false).expect("inside the sphere: must hit");
+            let reference = sphere_t_f64(c, 1e5, o, [f64::from(dir.x), f64::from(dir.y), f64::from(dir.z)]);
             // f32 can place the hit to about ulp(1e5) ~ 0.008 along the normal,
             // magnified by 1/|cos| along the ray.
             let tol = 0.02 / f64::from(dir.x.abs());
-            assert!(
-                (f64::from(t) - reference).abs() < tol,
-                "t {t} vs {reference}"
-            );
+            assert!((f64::from(t) - reference).abs() < tol, "t {t} vs {reference}");
         }
     }
 
     #[test]
     fn spheres_from_outside_inside_and_on_the_surface() {
-        let s = Sphere {
-            center: Vec3::ZERO,
-            radius: 1.0,
-        };
-        assert_eq!(
-            s.intersect(
-                Vec3::new(0.0, 0.0, 3.0),
-                -Vec3::Z,
-                0.0,
-                f32::INFINITY,
-                false
-            ),
-            Some(2.0)
-        );
-        assert_eq!(
-            s.intersect(Vec3::ZERO, Vec3::X, 0.0, f32::INFINITY, false),
-            Some(1.0)
-        );
-        assert_eq!(
-            s.intersect(Vec3::new(0.0, 0.0, 3.0), Vec3::Z, 0.0, f32::INFINITY, false),
-            None
-        );
+        let s = Sphere { center: Vec3::ZERO, radius: 1.0 };
+        assert_eq!(s.intersect(Vec3::new(0.0, 0.0, 3.0), -Vec3::Z, 0.0, f32::INFINITY, false), Some(2.0));
+        assert_eq!(s.intersect(Vec3::ZERO, Vec3::X, 0.0, f32::INFINITY, false), Some(1.0));
+        assert_eq!(s.intersect(Vec3::new(0.0, 0.0, 3.0), Vec3::Z, 0.0, f32::INFINITY, false), None);
         // Leaving the surface outward never hits; inward hits the far side.
-        assert_eq!(
-            s.intersect(Vec3::Z, Vec3::Z, 0.0, f32::INFINITY, true),
-            None
-        );
-        assert_eq!(
-            s.intersect(Vec3::Z, -Vec3::Z, 0.0, f32::INFINITY, true),
-            Some(2.0)
-        );
+        assert_eq!(s.intersect(Vec3::Z, Vec3::Z, 0.0, f32::INFINITY, true), None);
+        assert_eq!(s.intersect(Vec3::Z, -Vec3::Z, 0.0, f32::INFINITY, true), Some(2.0));
     }
 
     #[test]
     fn quads_hit_inside_and_miss_outside() {
         let q = Quad::new(Vec3::ZERO, Vec3::X * 2.0, Vec3::Y).unwrap();
         assert_eq!(q.normal, Vec3::Z);
-        let (t, st) = q
-            .intersect(Vec3::new(1.0, 0.5, 1.0), -Vec3::Z, 0.0, 10.0)
-            .unwrap();
+        let (t, st) = q.intersect(Vec3::new(1.0, 0.5, 1.0), -Vec3::Z, 0.0, 10.0).unwrap();
         assert!((t - 1.0).abs() < 1e-6 && (st - Vec2::new(0.5, 0.5)).length() < 1e-6);
-        assert!(
-            q.intersect(Vec3::new(2.5, 0.5, 1.0), -Vec3::Z, 0.0, 10.0)
-                .is_none()
-        );
-        assert!(
-            Quad::new(Vec3::ZERO, Vec3::X, Vec3::X * 3.0).is_none(),
-            "zero area"
-        );
+        assert!(q.intersect(Vec3::new(2.5, 0.5, 1.0), -Vec3::Z, 0.0, 10.0).is_none());
+        assert!(Quad::new(Vec3::ZERO, Vec3::X, Vec3::X * 3.0).is_none(), "zero area");
     }
 
     #[test]
     fn triangles_report_barycentrics() {
         let t = Triangle::new(Vec3::ZERO, Vec3::X, Vec3::Y);
-        let (d, b) = t
-            .intersect(Vec3::new(0.25, 0.5, 2.0), -Vec3::Z, 0.0, 10.0)
-            .unwrap();
+        let (d, b) = t.intersect(Vec3::new(0.25, 0.5, 2.0), -Vec3::Z, 0.0, 10.0).unwrap();
         assert!((d - 2.0).abs() < 1e-6 && (b - Vec2::new(0.25, 0.5)).length() < 1e-6);
-        assert!(
-            t.intersect(Vec3::new(0.75, 0.5, 2.0), -Vec3::Z, 0.0, 10.0)
-                .is_none()
-        );
+        assert!(t.intersect(Vec3::new(0.75, 0.5, 2.0), -Vec3::Z, 0.0, 10.0).is_none());
     }
 
     #[test]
     fn cone_sampling_density_matches_its_pdf() {
         // Every sampled point lies on the sphere, and pdf_toward agrees.
-        let g = Geometry::Sphere(Sphere {
-            center: Vec3::new(0.0, 5.0, 0.0),
-            radius: 1.0,
-        });
+        let g = Geometry::Sphere(Sphere { center: Vec3::new(0.0, 5.0, 0.0), radius: 1.0 });
         let x = Vec3::ZERO;
         let mut rng = sampling::Rng::new(0, sampling::Pass::Test, 0, 0);
         for _ in 0..1000 {

@@ -51,10 +51,7 @@ intensity = [{intensity}, {intensity}, {intensity}]
     // h tan(fov/2) ((2 fx / W - 1) aspect, 1 - 2 fy / H): an affine map.
     let tan_half = (fov.to_radians() / 2.0).tan();
     let plane = |fx: f64, fy: f64| {
-        (
-            h * tan_half * (2.0 * fx / f64::from(w) - 1.0),
-            h * tan_half * (1.0 - 2.0 * fy / f64::from(ht)),
-        )
+        (h * tan_half * (2.0 * fx / f64::from(w) - 1.0), h * tan_half * (1.0 - 2.0 * fy / f64::from(ht)))
     };
     let z = z_bound((w * ht) as usize);
     for py in 0..ht {
@@ -64,10 +61,8 @@ intensity = [{intensity}, {intensity}, {intensity}]
             let (mut sum, mut lo, mut hi) = (0.0, f64::MAX, f64::MIN);
             for j in 0..16 {
                 for i in 0..16 {
-                    let (x, y) = plane(
-                        f64::from(px) + (f64::from(i) + 0.5) / 16.0,
-                        f64::from(py) + (f64::from(j) + 0.5) / 16.0,
-                    );
+                    let (x, y) =
+                        plane(f64::from(px) + (f64::from(i) + 0.5) / 16.0, f64::from(py) + (f64::from(j) + 0.5) / 16.0);
                     let v = exact(x, y);
                     sum += v;
                     lo = lo.min(v);
@@ -82,10 +77,7 @@ intensity = [{intensity}, {intensity}, {intensity}]
             let sigma = (hi - lo) / (12.0 * f64::from(spp)).sqrt();
             let tol = z * sigma + (hi - lo) / 16.0 + 1e-5 * mean;
             let got = f64::from(film.get(px, py).x);
-            assert!(
-                (got - mean).abs() <= tol,
-                "pixel ({px}, {py}): {got} vs {mean} +- {tol}"
-            );
+            assert!((got - mean).abs() <= tol, "pixel ({px}, {py}): {got} vs {mean} +- {tol}");
         }
     }
 }
@@ -132,22 +124,14 @@ albedo = [{rho}, {rho}, {rho}]
     let values: Vec<f64> = film.pixels.iter().map(|p| f64::from(p.y)).collect();
     let (mean, std) = mean_std(&values);
     let se = std / (values.len() as f64).sqrt();
-    assert!(
-        (mean - exact).abs() < z_bound(1) * se,
-        "mean {mean} vs {exact} (se {se})"
-    );
+    assert!((mean - exact).abs() < z_bound(1) * se, "mean {mean} vs {exact} (se {se})");
     // Every 8 x 8 block, from its own spread.
     for by in 0..4 {
         for bx in 0..4 {
-            let block: Vec<f64> = (0..64)
-                .map(|i| f64::from(film.get(bx * 8 + i % 8, by * 8 + i / 8).y))
-                .collect();
+            let block: Vec<f64> = (0..64).map(|i| f64::from(film.get(bx * 8 + i % 8, by * 8 + i / 8).y)).collect();
             let (m, sd) = mean_std(&block);
             let tol = z_bound(16) * sd / 8.0;
-            assert!(
-                (m - exact).abs() < tol,
-                "block ({bx},{by}): {m} vs {exact} +- {tol}"
-            );
+            assert!((m - exact).abs() < tol, "block ({bx},{by}): {m} vs {exact} +- {tol}");
         }
     }
 }
@@ -189,18 +173,12 @@ material = "glass"
     // tolerance is f32 rounding of the weights (a few ulps per bounce).
     let mut hit_sphere = 0;
     for (i, p) in film.pixels.iter().enumerate() {
-        assert!(
-            (p.x - 1.0).abs() < 1e-4 && (p.y - 1.0).abs() < 1e-4,
-            "pixel {i}: {p}"
-        );
+        assert!((p.x - 1.0).abs() < 1e-4 && (p.y - 1.0).abs() < 1e-4, "pixel {i}: {p}");
         if p.x != 1.0 {
             hit_sphere += 1;
         }
     }
     // The sphere fills most of the view (rounding shows where it is), so the
     // test would catch a sphere that darkened or brightened the background.
-    assert!(
-        hit_sphere > film.pixels.len() / 4,
-        "only {hit_sphere} pixels touched the sphere"
-    );
+    assert!(hit_sphere > film.pixels.len() / 4, "only {hit_sphere} pixels touched the sphere");
 }

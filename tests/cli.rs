@@ -36,15 +36,8 @@ struct Run {
 }
 
 fn run(dir: &Path, args: &[&str]) -> Run {
-    let out = Command::new(BIN)
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap();
-    Run {
-        code: out.status.code().unwrap_or(-1),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
+    let out = Command::new(BIN).args(args).current_dir(dir).output().unwrap();
+    Run { code: out.status.code().unwrap_or(-1), stderr: String::from_utf8_lossy(&out.stderr).into_owned() }
 }
 
 /// Files in `dir` other than the scene files the test wrote.
@@ -68,26 +61,13 @@ fn rejects(scene: &str, extra: &[(&str, &str)], args: &[&str], expect: &[&str]) 
     let mut all = vec!["bad.toml", "-o", "out.png", "--quiet"];
     all.extend_from_slice(args);
     let r = run(dir.path(), &all);
-    assert_eq!(
-        r.code, 2,
-        "exit status for {expect:?}; stderr: {}",
-        r.stderr
-    );
-    assert_eq!(
-        r.stderr.trim_end().lines().count(),
-        1,
-        "one line: {}",
-        r.stderr
-    );
+    assert_eq!(r.code, 2, "exit status for {expect:?}; stderr: {}", r.stderr);
+    assert_eq!(r.stderr.trim_end().lines().count(), 1, "one line: {}", r.stderr);
     assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
     for e in expect {
         assert!(r.stderr.contains(e), "expected {e:?} in: {}", r.stderr);
     }
-    assert!(
-        images_in(dir.path()).is_empty(),
-        "left behind: {:?}",
-        images_in(dir.path())
-    );
+    assert!(images_in(dir.path()).is_empty(), "left behind: {:?}", images_in(dir.path()));
 }
 
 fn replace(from: &str, to: &str) -> String {
@@ -101,10 +81,7 @@ fn the_good_scene_renders() {
     std::fs::write(dir.path().join("good.toml"), GOOD).unwrap();
     let r = run(dir.path(), &["good.toml", "--quiet"]);
     assert_eq!(r.code, 0, "{}", r.stderr);
-    assert!(
-        dir.path().join("good.png").exists(),
-        "default output is SCENE-STEM.png"
-    );
+    assert!(dir.path().join("good.png").exists(), "default output is SCENE-STEM.png");
 }
 
 #[test]
@@ -114,12 +91,7 @@ fn malformed_toml() {
 
 #[test]
 fn unknown_key() {
-    rejects(
-        &replace("radius = 1", "radius = 1\nradiuss = 2"),
-        &[],
-        &[],
-        &["bad.toml:15:1", "radiuss"],
-    );
+    rejects(&replace("radius = 1", "radius = 1\nradiuss = 2"), &[], &[], &["bad.toml:15:1", "radiuss"]);
 }
 
 #[test]
@@ -134,53 +106,22 @@ fn unknown_material() {
 
 #[test]
 fn missing_obj() {
-    let s = replace(
-        "type = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1",
-        "type = \"mesh\"\nfile = \"nope.obj\"",
-    );
+    let s = replace("type = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1", "type = \"mesh\"\nfile = \"nope.obj\"");
     rejects(&s, &[], &[], &["bad.toml:13:8", "nope.obj", "cannot open"]);
 }
 
 #[test]
 fn corrupt_obj() {
-    let s = replace(
-        "type = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1",
-        "type = \"mesh\"\nfile = \"junk.obj\"",
-    );
-    rejects(
-        &s,
-        &[("junk.obj", "v 0 0 zero\nv 1 0 0\nf 1 2 3\n")],
-        &[],
-        &["bad.toml:13:8", "junk.obj"],
-    );
-    rejects(
-        &s,
-        &[("junk.obj", "v 0 0 0\nv 1 0 0\nf 1 2 7\n")],
-        &[],
-        &["bad.toml:13:8", "junk.obj"],
-    );
+    let s = replace("type = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1", "type = \"mesh\"\nfile = \"junk.obj\"");
+    rejects(&s, &[("junk.obj", "v 0 0 zero\nv 1 0 0\nf 1 2 3\n")], &[], &["bad.toml:13:8", "junk.obj"]);
+    rejects(&s, &[("junk.obj", "v 0 0 0\nv 1 0 0\nf 1 2 7\n")], &[], &["bad.toml:13:8", "junk.obj"]);
 }
 
 #[test]
 fn nan_and_negative_radius() {
-    rejects(
-        &replace("radius = 1", "radius = nan"),
-        &[],
-        &[],
-        &["bad.toml:14:10", "finite"],
-    );
-    rejects(
-        &replace("radius = 1", "radius = -1"),
-        &[],
-        &[],
-        &["bad.toml:14:10", "positive"],
-    );
-    rejects(
-        &replace("position = [0, 0, 3]", "position = [0, inf, 3]"),
-        &[],
-        &[],
-        &["bad.toml:7:12", "finite"],
-    );
+    rejects(&replace("radius = 1", "radius = nan"), &[], &[], &["bad.toml:14:10", "finite"]);
+    rejects(&replace("radius = 1", "radius = -1"), &[], &[], &["bad.toml:14:10", "positive"]);
+    rejects(&replace("position = [0, 0, 3]", "position = [0, inf, 3]"), &[], &[], &["bad.toml:7:12", "finite"]);
 }
 
 #[test]
@@ -194,12 +135,7 @@ fn zero_area_quad() {
 
 #[test]
 fn zero_spp_in_scene_and_on_the_command_line() {
-    rejects(
-        &replace("spp = 1", "spp = 0"),
-        &[],
-        &[],
-        &["bad.toml:5:7", "spp"],
-    );
+    rejects(&replace("spp = 1", "spp = 0"), &[], &[], &["bad.toml:5:7", "spp"]);
     rejects(GOOD, &[], &["--spp", "0"], &["--spp"]);
 }
 
@@ -207,22 +143,12 @@ fn zero_spp_in_scene_and_on_the_command_line() {
 fn image_too_large() {
     let s = replace("width = 8\nheight = 8", "width = 1000000\nheight = 1000000");
     rejects(&s, &[], &[], &["bad.toml:3:9", "too large"]);
-    rejects(
-        GOOD,
-        &[],
-        &["--width", "1000000", "--height", "1000000"],
-        &["--width", "too large"],
-    );
+    rejects(GOOD, &[], &["--width", "1000000", "--height", "1000000"], &["--width", "too large"]);
 }
 
 #[test]
 fn unknown_and_unsupported_integrators() {
-    rejects(
-        &replace("integrator = \"path\"", "integrator = \"magic\""),
-        &[],
-        &[],
-        &["bad.toml:2:14", "magic"],
-    );
+    rejects(&replace("integrator = \"path\"", "integrator = \"magic\""), &[], &[], &["bad.toml:2:14", "magic"]);
     rejects(
         &replace("integrator = \"path\"", "integrator = \"sppm\""),
         &[],
@@ -300,36 +226,14 @@ fn report_lists_the_image() {
     std::fs::write(dir.path().join("good.toml"), GOOD).unwrap();
     let r = run(
         dir.path(),
-        &[
-            "good.toml",
-            "-o",
-            "a.png",
-            "-o",
-            "a.exr",
-            "--report",
-            "r.json",
-            "--quiet",
-            "--threads",
-            "1",
-        ],
+        &["good.toml", "-o", "a.png", "-o", "a.exr", "--report", "r.json", "--quiet", "--threads", "1"],
     );
     assert_eq!(r.code, 0, "{}", r.stderr);
-    let v: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.path().join("r.json")).unwrap()).unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("r.json")).unwrap()).unwrap();
     let img = &v["images"][0];
-    for key in [
-        "scene",
-        "integrator",
-        "width",
-        "height",
-        "spp",
-        "seed",
-        "threads",
-        "outputs",
-        "seconds",
-        "rays",
-        "photons",
-    ] {
+    for key in
+        ["scene", "integrator", "width", "height", "spp", "seed", "threads", "outputs", "seconds", "rays", "photons"]
+    {
         assert!(!img[key].is_null(), "missing {key}");
     }
     assert_eq!(img["width"], 8);

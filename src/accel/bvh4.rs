@@ -57,21 +57,13 @@ impl RayPre {
     fn new(o: glam::Vec3, d: glam::Vec3) -> Self {
         let inv = |x: f32| {
             // Keep the slab test finite for axis-parallel rays.
-            let x = if x.abs() < 1e-30 {
-                1e-30f32.copysign(x)
-            } else {
-                x
-            };
+            let x = if x.abs() < 1e-30 { 1e-30f32.copysign(x) } else { x };
             Vec4::splat(1.0 / x)
         };
         RayPre {
             org: [Vec4::splat(o.x), Vec4::splat(o.y), Vec4::splat(o.z)],
             inv: [inv(d.x), inv(d.y), inv(d.z)],
-            near: [
-                usize::from(d.x < 0.0) * 3,
-                usize::from(d.y < 0.0) * 3 + 1,
-                usize::from(d.z < 0.0) * 3 + 2,
-            ],
+            near: [usize::from(d.x < 0.0) * 3, usize::from(d.y < 0.0) * 3 + 1, usize::from(d.z < 0.0) * 3 + 2],
         }
     }
 
@@ -107,17 +99,9 @@ impl Bvh4 {
     /// Build over primitive bounding boxes.
     #[must_use]
     pub fn build(aabbs: &[Aabb]) -> Self {
-        let params = BvhBuildParams {
-            max_prims_per_leaf: 2,
-            ..BvhBuildParams::very_slow_build()
-        };
-        let bvh2 =
-            obvhs::bvh2::builder::build_bvh2(aabbs, params, &mut std::time::Duration::default());
-        let mut out = Bvh4 {
-            nodes: Vec::new(),
-            stack_len: 1,
-            order: Vec::with_capacity(aabbs.len()),
-        };
+        let params = BvhBuildParams { max_prims_per_leaf: 2, ..BvhBuildParams::very_slow_build() };
+        let bvh2 = obvhs::bvh2::builder::build_bvh2(aabbs, params, &mut std::time::Duration::default());
+        let mut out = Bvh4 { nodes: Vec::new(), stack_len: 1, order: Vec::with_capacity(aabbs.len()) };
         if aabbs.is_empty() {
             return out;
         }
@@ -125,10 +109,7 @@ impl Bvh4 {
         if root.is_leaf() {
             // A root leaf still needs a node around it.
             let child = out.leaf(&bvh2, 0);
-            out.nodes.push(Node {
-                bounds: boxes(&[*root.aabb()]),
-                children: [child, EMPTY, EMPTY, EMPTY],
-            });
+            out.nodes.push(Node { bounds: boxes(&[*root.aabb()]), children: [child, EMPTY, EMPTY, EMPTY] });
         } else {
             let depth = out.inner(&bvh2, 0).1;
             out.stack_len = 3 * depth + 1;
@@ -139,8 +120,7 @@ impl Bvh4 {
     fn leaf(&mut self, bvh2: &Bvh2, id: usize) -> Child {
         let n = &bvh2.nodes[id];
         let first = self.order.len() as u32;
-        let prims = &bvh2.primitive_indices
-            [n.first_index as usize..(n.first_index + n.prim_count) as usize];
+        let prims = &bvh2.primitive_indices[n.first_index as usize..(n.first_index + n.prim_count) as usize];
         self.order.extend_from_slice(prims);
         Child::leaf(first, n.prim_count)
     }
@@ -167,10 +147,7 @@ impl Bvh4 {
         }
         let index = self.nodes.len();
         let aabbs: Vec<Aabb> = kids.iter().map(|k| *bvh2.nodes[*k].aabb()).collect();
-        self.nodes.push(Node {
-            bounds: boxes(&aabbs),
-            children: [EMPTY; 4],
-        });
+        self.nodes.push(Node { bounds: boxes(&aabbs), children: [EMPTY; 4] });
         let mut depth = 1;
         for (slot, k) in kids.into_iter().enumerate() {
             let child = if bvh2.nodes[k].is_leaf() {

@@ -46,17 +46,9 @@ impl Prim {
                 let (a, b, c) = (t.v0, t.v0 + t.e1, t.v0 + t.e2);
                 (a.min(b).min(c), a.max(b).max(c))
             }
-            PrimGeom::Sphere(s) => (
-                s.center - Vec3::splat(s.radius),
-                s.center + Vec3::splat(s.radius),
-            ),
+            PrimGeom::Sphere(s) => (s.center - Vec3::splat(s.radius), s.center + Vec3::splat(s.radius)),
             PrimGeom::Quad(q) => {
-                let (a, b, c, d) = (
-                    q.origin,
-                    q.origin + q.u,
-                    q.origin + q.v,
-                    q.origin + q.u + q.v,
-                );
+                let (a, b, c, d) = (q.origin, q.origin + q.u, q.origin + q.v, q.origin + q.u + q.v);
                 (a.min(b).min(c).min(d), a.max(b).max(c).max(d))
             }
         };
@@ -169,6 +161,11 @@ pub struct Accel {
     slots: Vec<Slot>,
     /// (shape, index in mesh) of each slot.
     owners: Vec<(u32, u32)>,
+    /// Slot of each input primitive (the inverse of the leaf order).
+    slot_of_prim: Vec<u32>,
+    /// Index of each shape's first input primitive (shapes' primitives are
+    /// consecutive in the input).
+    shape_first: Vec<u32>,
 }
 
 impl Accel {
@@ -181,8 +178,18 @@ impl Accel {
             kinds: Vec::with_capacity(prims.len()),
             slots: Vec::with_capacity(prims.len()),
             owners: Vec::with_capacity(prims.len()),
+            slot_of_prim: vec![0; prims.len()],
+            shape_first: Vec::new(),
             bvh,
         };
+        for (i, p) in prims.iter().enumerate() {
+            if p.shape as usize >= accel.shape_first.len() {
+                accel.shape_first.resize(p.shape as usize + 1, i as u32);
+            }
+        }
+        for (slot, &i) in accel.bvh.order.iter().enumerate() {
+            accel.slot_of_prim[i as usize] = slot as u32;
+        }
         for &i in &accel.bvh.order {
             let p = &prims[i as usize];
             let (kind, slot) = match &p.geom {
@@ -203,28 +210,24 @@ impl Accel {
         self.owners[prim as usize]
     }
 
+    /// The slot of primitive `index` (triangle index for meshes, else 0) of `shape`.
+    #[must_use]
+    pub fn slot_of(&self, shape: u32, index: u32) -> u32 {
+        self.slot_of_prim[(self.shape_first[shape as usize] + index) as usize]
+    }
+
     /// Distance and parametric coordinates of the hit of slot `id`;
     /// `own` says the ray leaves this very primitive.
     #[inline(always)]
-    fn hit_slot(
-        &self,
-        id: usize,
-        ray: &Ray,
-        t_min: f32,
-        t_max: f32,
-        own: bool,
-    ) -> Option<(f32, Vec2)> {
+    fn hit_slot(&self, id: usize, ray: &Ray, t_min: f32, t_max: f32, own: bool) -> Option<(f32, Vec2)> {
         let slot = &self.slots[id];
         match self.kinds[id] {
             // A ray leaving a plane cannot hit that plane again.
             Kind::Triangle if !own => slot.hit_triangle(ray.origin, ray.dir, t_min, t_max),
             Kind::Quad if !own => slot.hit_quad(ray.origin, ray.dir, t_min, t_max),
-            Kind::Sphere => Sphere {
-                center: slot.vec(0),
-                radius: slot.0[3],
-            }
-            .intersect(ray.origin, ray.dir, t_min, t_max, own)
-            .map(|t| (t, Vec2::ZERO)),
+            Kind::Sphere => Sphere { center: slot.vec(0), radius: slot.0[3] }
+                .intersect(ray.origin, ray.dir, t_min, t_max, own)
+                .map(|t| (t, Vec2::ZERO)),
             _ => None,
         }
     }
@@ -233,11 +236,7 @@ impl Accel {
     /// a few ulps of the origin's magnitude otherwise (neighbouring
     /// triangles of the one left behind).
     fn t_min(ray: &Ray) -> f32 {
-        if ray.from_prim == NO_PRIM {
-            0.0
-        } else {
-            crate::math::spawn_epsilon(ray.origin)
-        }
+        if ray.from_prim == NO_PRIM { 0.0 } else { crate::math::spawn_epsilon(ray.origin) }
     }
 
     /// The closest hit along `ray`, if any.
@@ -245,16 +244,11 @@ impl Accel {
     pub fn intersect(&self, ray: &Ray) -> Option<PrimHit> {
         let t_min = Self::t_min(ray);
         let mut best: Option<PrimHit> = None;
-        self.bvh
-            .traverse(ray.origin, ray.dir, t_min, ray.t_max, false, |id, t_max| {
-                let (t, uv) = self.hit_slot(id, ray, t_min, t_max, id as u32 == ray.from_prim)?;
-                best = Some(PrimHit {
-                    t,
-                    prim: id as u32,
-                    uv,
-                });
-                Some(t)
-            });
+        self.bvh.traverse(ray.origin, ray.dir, t_min, ray.t_max, false, |id, t_max| {
+            let (t, uv) = self.hit_slot(id, ray, t_min, t_max, id as u32 == ray.from_prim)?;
+            best = Some(PrimHit { t, prim: id as u32, uv });
+            Some(t)
+        });
         best
     }
 
@@ -262,11 +256,9 @@ impl Accel {
     #[must_use]
     pub fn occluded(&self, ray: &Ray) -> bool {
         let t_min = Self::t_min(ray);
-        self.bvh
-            .traverse(ray.origin, ray.dir, t_min, ray.t_max, true, |id, t_max| {
-                self.hit_slot(id, ray, t_min, t_max, id as u32 == ray.from_prim)
-                    .map(|(t, _)| t)
-            })
+        self.bvh.traverse(ray.origin, ray.dir, t_min, ray.t_max, true, |id, t_max| {
+            self.hit_slot(id, ray, t_min, t_max, id as u32 == ray.from_prim).map(|(t, _)| t)
+        })
     }
 }
 
@@ -280,12 +272,8 @@ mod tests {
         prims
             .iter()
             .filter_map(|p| match p.geom {
-                PrimGeom::Triangle(t) => t
-                    .intersect(ray.origin, ray.dir, 0.0, ray.t_max)
-                    .map(|h| h.0),
-                PrimGeom::Quad(q) => q
-                    .intersect(ray.origin, ray.dir, 0.0, ray.t_max)
-                    .map(|h| h.0),
+                PrimGeom::Triangle(t) => t.intersect(ray.origin, ray.dir, 0.0, ray.t_max).map(|h| h.0),
+                PrimGeom::Quad(q) => q.intersect(ray.origin, ray.dir, 0.0, ray.t_max).map(|h| h.0),
                 PrimGeom::Sphere(s) => s.intersect(ray.origin, ray.dir, 0.0, ray.t_max, false),
             })
             .reduce(f32::min)
@@ -297,26 +285,15 @@ mod tests {
             let c = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 10.0;
             let a = uniform_sphere(rng.vec2()) * 0.5;
             let b = uniform_sphere(rng.vec2()) * 0.5;
-            prims.push(Prim {
-                geom: PrimGeom::Triangle(Triangle::new(c, c + a, c + b)),
-                shape: 0,
-                index: i,
-            });
+            prims.push(Prim { geom: PrimGeom::Triangle(Triangle::new(c, c + a, c + b)), shape: 0, index: i });
         }
         prims.push(Prim {
-            geom: PrimGeom::Sphere(Sphere {
-                center: Vec3::splat(5.0),
-                radius: 1.0,
-            }),
+            geom: PrimGeom::Sphere(Sphere { center: Vec3::splat(5.0), radius: 1.0 }),
             shape: 1,
             index: 0,
         });
         let q = Quad::new(Vec3::ZERO, Vec3::X * 10.0, Vec3::Z * 10.0).unwrap();
-        prims.push(Prim {
-            geom: PrimGeom::Quad(q),
-            shape: 2,
-            index: 0,
-        });
+        prims.push(Prim { geom: PrimGeom::Quad(q), shape: 2, index: 0 });
         prims
     }
 

@@ -4,6 +4,7 @@
 //! counters every integrator reports.
 
 pub mod path;
+pub mod photon;
 
 use crate::color::Rgb;
 use crate::material::Material;
@@ -30,14 +31,7 @@ impl std::ops::AddAssign for RayCount {
 /// Direct light at `hit` toward `wo` from one light chosen by power:
 /// a shadow ray, weighted against BSDF sampling by the power heuristic
 /// (delta lights take weight 1: BSDF sampling cannot find them).
-pub fn direct_light(
-    scene: &Scene,
-    hit: &Hit,
-    wo: Vec3,
-    mat: &Material,
-    rng: &mut Rng,
-    rays: &mut RayCount,
-) -> Rgb {
+pub fn direct_light(scene: &Scene, hit: &Hit, wo: Vec3, mat: &Material, rng: &mut Rng, rays: &mut RayCount) -> Rgb {
     let u_pick = rng.f32();
     let u = rng.vec2();
     let Some((i, pick)) = scene.pick_light(u_pick) else {
@@ -56,11 +50,7 @@ pub fn direct_light(
         return Rgb::ZERO;
     }
     let pdf = pick * ls.pdf;
-    let weight = if ls.delta {
-        1.0
-    } else {
-        power_heuristic(pdf, mat.pdf(&hit.shading, wo, ls.wi))
-    };
+    let weight = if ls.delta { 1.0 } else { power_heuristic(pdf, mat.pdf(&hit.shading, wo, ls.wi)) };
     f * ls.li * (ls.wi.dot(hit.shading.n).abs() * weight / pdf)
 }
 
@@ -68,16 +58,8 @@ pub fn direct_light(
 /// solid-angle density `bsdf_pdf`) on light `light`, at point `p` with
 /// normal `n` (ignored for the background).
 #[must_use]
-pub fn emission_weight(
-    scene: &Scene,
-    light: u32,
-    from: Vec3,
-    bsdf_pdf: f32,
-    p: Vec3,
-    n: Vec3,
-) -> f32 {
+pub fn emission_weight(scene: &Scene, light: u32, from: Vec3, bsdf_pdf: f32, p: Vec3, n: Vec3) -> f32 {
     let l = &scene.lights[light as usize];
-    let light_pdf =
-        scene.light_pick_prob(light as usize) * l.pdf_li(&scene.light_context(), from, p, n);
+    let light_pdf = scene.light_pick_prob(light as usize) * l.pdf_li(&scene.light_context(), from, p, n);
     power_heuristic(bsdf_pdf, light_pdf)
 }

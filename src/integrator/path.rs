@@ -33,9 +33,7 @@ pub fn radiance(scene: &Scene, mut ray: Ray, rng: &mut Rng, rays: &mut RayCount)
         rays.total += 1;
         let Some(hit) = scene.intersect(&ray) else {
             if let Some(bg) = scene.background_light {
-                let w = prev.map_or(1.0, |(x, pdf)| {
-                    emission_weight(scene, bg, x, pdf, Vec3::ZERO, Vec3::ZERO)
-                });
+                let w = prev.map_or(1.0, |(x, pdf)| emission_weight(scene, bg, x, pdf, Vec3::ZERO, Vec3::ZERO));
                 l += beta * scene.background * w;
             }
             break;
@@ -44,9 +42,7 @@ pub fn radiance(scene: &Scene, mut ray: Ray, rng: &mut Rng, rays: &mut RayCount)
         if le != Rgb::ZERO {
             let light = scene.shapes[hit.shape as usize].light;
             let w = match (prev, light) {
-                (Some((x, pdf)), Some(li)) => {
-                    emission_weight(scene, li, x, pdf, hit.p, hit.shading.ng)
-                }
+                (Some((x, pdf)), Some(li)) => emission_weight(scene, li, x, pdf, hit.p, hit.shading.ng),
                 _ => 1.0,
             };
             l += beta * le * w;

@@ -21,30 +21,14 @@ pub struct Dielectric {
 }
 
 impl Dielectric {
-    pub(super) fn sample(
-        &self,
-        sh: &Shading,
-        wo: Vec3,
-        u_lobe: f32,
-        mode: Transport,
-    ) -> Option<BsdfSample> {
+    pub(super) fn sample(&self, sh: &Shading, wo: Vec3, u_lobe: f32, mode: Transport) -> Option<BsdfSample> {
         let entering = wo.dot(sh.ng) >= 0.0;
-        let (eta_i, eta_t) = if entering {
-            (1.0, self.ior)
-        } else {
-            (self.ior, 1.0)
-        };
+        let (eta_i, eta_t) = if entering { (1.0, self.ior) } else { (self.ior, 1.0) };
         let n = sh.facing(wo);
         let cos_o = wo.dot(n).max(0.0);
         let f = fresnel::dielectric(cos_o, eta_i, eta_t);
         if u_lobe < f {
-            return Some(BsdfSample {
-                wi: reflect(wo, n),
-                weight: Rgb::ONE,
-                pdf: f,
-                delta: true,
-                radiance_scale: 1.0,
-            });
+            return Some(BsdfSample { wi: reflect(wo, n), weight: Rgb::ONE, pdf: f, delta: true, radiance_scale: 1.0 });
         }
         // f < 1 here, so Snell gives a direction (up to rounding).
         let wi = fresnel::refract(wo, n, eta_i / eta_t)?;
@@ -52,13 +36,7 @@ impl Dielectric {
             Transport::Radiance => (eta_i / eta_t) * (eta_i / eta_t),
             Transport::Importance => 1.0,
         };
-        Some(BsdfSample {
-            wi,
-            weight: self.tint * scale,
-            pdf: 1.0 - f,
-            delta: true,
-            radiance_scale: scale,
-        })
+        Some(BsdfSample { wi, weight: self.tint * scale, pdf: 1.0 - f, delta: true, radiance_scale: scale })
     }
 }
 
@@ -71,21 +49,13 @@ mod tests {
     fn lobes_are_chosen_by_fresnel() {
         // At normal incidence 4 % reflect: the reflected fraction of n
         // choices has standard error sqrt(0.04 * 0.96 / n); 5 sigma bound.
-        let g = Dielectric {
-            ior: 1.5,
-            tint: Rgb::ONE,
-        };
-        let sh = Shading {
-            n: Vec3::Z,
-            ng: Vec3::Z,
-        };
+        let g = Dielectric { ior: 1.5, tint: Rgb::ONE };
+        let sh = Shading { n: Vec3::Z, ng: Vec3::Z };
         let mut rng = Rng::new(0, Pass::Test, 0, 0);
         let n = 100_000;
         let mut reflected = 0;
         for _ in 0..n {
-            let s = g
-                .sample(&sh, Vec3::Z, rng.f32(), Transport::Importance)
-                .unwrap();
+            let s = g.sample(&sh, Vec3::Z, rng.f32(), Transport::Importance).unwrap();
             if s.wi.z > 0.0 {
                 reflected += 1;
             } else {
@@ -93,44 +63,25 @@ mod tests {
             }
         }
         let frac = f64::from(reflected) / f64::from(n);
-        assert!(
-            (frac - 0.04).abs() < 5.0 * (0.04 * 0.96 / f64::from(n)).sqrt(),
-            "{frac}"
-        );
+        assert!((frac - 0.04).abs() < 5.0 * (0.04 * 0.96 / f64::from(n)).sqrt(), "{frac}");
     }
 
     #[test]
     fn total_internal_reflection_inside() {
-        let g = Dielectric {
-            ior: 1.5,
-            tint: Rgb::ONE,
-        };
-        let sh = Shading {
-            n: Vec3::Z,
-            ng: Vec3::Z,
-        };
+        let g = Dielectric { ior: 1.5, tint: Rgb::ONE };
+        let sh = Shading { n: Vec3::Z, ng: Vec3::Z };
         // Inside (below the surface), 60 degrees from the normal: past critical.
         let wo = Vec3::new(0.866, 0.0, -0.5);
         for u in [0.0, 0.5, 0.999] {
             let s = g.sample(&sh, wo, u, Transport::Radiance).unwrap();
-            assert!(
-                (s.wi - Vec3::new(-0.866, 0.0, -0.5)).length() < 1e-5,
-                "{:?}",
-                s.wi
-            );
+            assert!((s.wi - Vec3::new(-0.866, 0.0, -0.5)).length() < 1e-5, "{:?}", s.wi);
         }
     }
 
     #[test]
     fn radiance_scales_by_the_squared_index_ratio() {
-        let g = Dielectric {
-            ior: 1.5,
-            tint: Rgb::new(1.0, 0.5, 0.25),
-        };
-        let sh = Shading {
-            n: Vec3::Z,
-            ng: Vec3::Z,
-        };
+        let g = Dielectric { ior: 1.5, tint: Rgb::new(1.0, 0.5, 0.25) };
+        let sh = Shading { n: Vec3::Z, ng: Vec3::Z };
         let s = g.sample(&sh, Vec3::Z, 0.99, Transport::Radiance).unwrap();
         assert!((s.weight - Rgb::new(1.0, 0.5, 0.25) / 2.25).length() < 1e-6);
     }

@@ -16,19 +16,11 @@ pub struct Diffuse {
 
 impl Diffuse {
     pub(super) fn eval(&self, sh: &Shading, wo: Vec3, wi: Vec3) -> Rgb {
-        if sh.same_side(wo, wi) {
-            self.albedo * FRAC_1_PI
-        } else {
-            Rgb::ZERO
-        }
+        if sh.same_side(wo, wi) { self.albedo * FRAC_1_PI } else { Rgb::ZERO }
     }
 
     pub(super) fn pdf(&self, sh: &Shading, wo: Vec3, wi: Vec3) -> f32 {
-        if sh.same_side(wo, wi) {
-            cosine_hemisphere_pdf(wi.dot(sh.facing(wo)))
-        } else {
-            0.0
-        }
+        if sh.same_side(wo, wi) { cosine_hemisphere_pdf(wi.dot(sh.facing(wo))) } else { 0.0 }
     }
 
     pub(super) fn sample(&self, sh: &Shading, wo: Vec3, u: Vec2) -> Option<BsdfSample> {
@@ -39,13 +31,7 @@ impl Diffuse {
         if cos <= 0.0 || !sh.same_side(wo, wi) {
             return None;
         }
-        Some(BsdfSample {
-            wi,
-            weight: self.albedo,
-            pdf: cosine_hemisphere_pdf(cos),
-            delta: false,
-            radiance_scale: 1.0,
-        })
+        Some(BsdfSample { wi, weight: self.albedo, pdf: cosine_hemisphere_pdf(cos), delta: false, radiance_scale: 1.0 })
     }
 }
 
@@ -56,9 +42,7 @@ mod tests {
 
     #[test]
     fn sampling_matches_eval_and_pdf_and_is_reciprocal() {
-        let m = Material::Diffuse(Diffuse {
-            albedo: Rgb::new(0.2, 0.5, 0.9),
-        });
+        let m = Material::Diffuse(Diffuse { albedo: Rgb::new(0.2, 0.5, 0.9) });
         let n = Vec3::new(0.3, 0.4, 0.866).normalize();
         let sh = Shading { n, ng: n };
         check_sample_consistency(&m, &sh);

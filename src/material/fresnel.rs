@@ -42,19 +42,9 @@ mod tests {
         // ((n - 1) / (n + 1))^2 = 0.04 for glass at normal incidence.
         assert!((dielectric(1.0, 1.0, 1.5) - 0.04).abs() < 1e-6);
         assert!((dielectric(1.0, 1.5, 1.0) - 0.04).abs() < 1e-6);
-        assert!(
-            (dielectric(0.0, 1.0, 1.5) - 1.0).abs() < 1e-6,
-            "grazing reflects all"
-        );
-        assert_eq!(
-            dielectric(0.5, 1.5, 1.0),
-            1.0,
-            "beyond the critical angle (41.8 deg)"
-        );
-        assert!(
-            dielectric(0.8, 1.0, 1.0).abs() < 1e-7,
-            "index-matched interface is invisible"
-        );
+        assert!((dielectric(0.0, 1.0, 1.5) - 1.0).abs() < 1e-6, "grazing reflects all");
+        assert_eq!(dielectric(0.5, 1.5, 1.0), 1.0, "beyond the critical angle (41.8 deg)");
+        assert!(dielectric(0.8, 1.0, 1.0).abs() < 1e-7, "index-matched interface is invisible");
         // Brewster's angle: the p-polarised part vanishes, so R = rs^2 / 2.
         let theta_b = 1.5f32.atan();
         let (ci, ct) = (theta_b.cos(), (std::f32::consts::FRAC_PI_2 - theta_b).cos());

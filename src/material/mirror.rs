@@ -30,13 +30,8 @@ mod tests {
 
     #[test]
     fn reflects_about_the_normal() {
-        let m = Mirror {
-            reflectance: Rgb::splat(0.9),
-        };
-        let sh = Shading {
-            n: Vec3::Z,
-            ng: Vec3::Z,
-        };
+        let m = Mirror { reflectance: Rgb::splat(0.9) };
+        let sh = Shading { n: Vec3::Z, ng: Vec3::Z };
         let s = m.sample(&sh, Vec3::new(0.6, 0.0, 0.8));
         assert!((s.wi - Vec3::new(-0.6, 0.0, 0.8)).length() < 1e-6);
         assert!(s.delta && s.weight == Rgb::splat(0.9));

@@ -36,11 +36,7 @@ impl Shading {
     /// geometric normal, so shading normals cannot leak light through).
     #[must_use]
     pub fn facing(&self, w: Vec3) -> Vec3 {
-        if w.dot(self.ng) >= 0.0 {
-            self.n
-        } else {
-            -self.n
-        }
+        if w.dot(self.ng) >= 0.0 { self.n } else { -self.n }
     }
 
     /// Whether `a` and `b` lie on the same side of the surface.
@@ -109,14 +105,7 @@ impl Material {
 
     /// Sample wi given wo; `u` picks the direction, `u_lobe` the lobe.
     #[must_use]
-    pub fn sample(
-        &self,
-        sh: &Shading,
-        wo: Vec3,
-        u: Vec2,
-        u_lobe: f32,
-        mode: Transport,
-    ) -> Option<BsdfSample> {
+    pub fn sample(&self, sh: &Shading, wo: Vec3, u: Vec2, u_lobe: f32, mode: Transport) -> Option<BsdfSample> {
         match self {
             Material::Diffuse(m) => m.sample(sh, wo, u),
             Material::Mirror(m) => Some(m.sample(sh, wo)),
@@ -151,17 +140,9 @@ pub(crate) mod test_support {
                 continue;
             }
             let pdf = m.pdf(sh, wo, s.wi);
-            assert!(
-                (pdf - s.pdf).abs() <= 1e-4 * pdf.max(1.0),
-                "pdf {pdf} vs {}",
-                s.pdf
-            );
+            assert!((pdf - s.pdf).abs() <= 1e-4 * pdf.max(1.0), "pdf {pdf} vs {}", s.pdf);
             let expect = m.eval(sh, wo, s.wi) * s.wi.dot(sh.n).abs() / s.pdf;
-            assert!(
-                (expect - s.weight).abs().max_element() < 1e-4,
-                "{expect} vs {}",
-                s.weight
-            );
+            assert!((expect - s.weight).abs().max_element() < 1e-4, "{expect} vs {}", s.weight);
         }
     }
 

@@ -7,9 +7,7 @@
 //! validation errors carry the key's path (`shapes[3].radius`), which is
 //! looked up in toml's spanned document tree.
 
-use super::desc::{
-    CameraDesc, LightDesc, MaterialDesc, PhotonsDesc, RenderDesc, SceneDesc, ShapeDesc, V3,
-};
+use super::desc::{CameraDesc, LightDesc, MaterialDesc, PhotonsDesc, RenderDesc, SceneDesc, ShapeDesc, V3};
 use super::{Filter, Gather, IntegratorKind, PhotonSettings, RenderSettings, Scene, Shape};
 use crate::accel::{Accel, Prim, PrimGeom};
 use crate::camera::Camera;
@@ -73,38 +71,18 @@ impl Ctx<'_> {
         {
             return Error::Usage(format!("--{}: {msg}", key.replace('_', "-")));
         }
-        let at = self
-            .doc
-            .as_ref()
-            .and_then(|doc| locate(doc, path))
-            .map(|o| Location::from_offset(self.text, o));
+        let at = self.doc.as_ref().and_then(|doc| locate(doc, path)).map(|o| Location::from_offset(self.text, o));
         let key = path_string(path);
-        let msg = if key.is_empty() {
-            msg
-        } else {
-            format!("{key}: {msg}")
-        };
-        Error::Scene {
-            file: self.file.to_path_buf(),
-            at,
-            msg,
-        }
+        let msg = if key.is_empty() { msg } else { format!("{key}: {msg}") };
+        Error::Scene { file: self.file.to_path_buf(), at, msg }
     }
 
     fn finite(&self, path: &[Key], v: f32) -> Result<f32> {
-        if v.is_finite() {
-            Ok(v)
-        } else {
-            Err(self.err(path, format!("must be a finite number, not {v}")))
-        }
+        if v.is_finite() { Ok(v) } else { Err(self.err(path, format!("must be a finite number, not {v}"))) }
     }
 
     fn positive(&self, path: &[Key], v: f32) -> Result<f32> {
-        if self.finite(path, v)? > 0.0 {
-            Ok(v)
-        } else {
-            Err(self.err(path, format!("must be positive, not {v}")))
-        }
+        if self.finite(path, v)? > 0.0 { Ok(v) } else { Err(self.err(path, format!("must be positive, not {v}"))) }
     }
 
     fn vec3(&self, path: &[Key], v: V3) -> Result<Vec3> {
@@ -115,9 +93,7 @@ impl Ctx<'_> {
     }
 
     fn direction(&self, path: &[Key], v: V3) -> Result<Vec3> {
-        self.vec3(path, v)?
-            .try_normalize()
-            .ok_or_else(|| self.err(path, "must be a non-zero vector"))
+        self.vec3(path, v)?.try_normalize().ok_or_else(|| self.err(path, "must be a non-zero vector"))
     }
 
     fn color(&self, path: &[Key], v: V3) -> Result<Rgb> {
@@ -131,21 +107,14 @@ impl Ctx<'_> {
     fn reflectance(&self, path: &[Key], v: V3) -> Result<Rgb> {
         let c = self.color(path, v)?;
         if c.max_element() > 1.0 {
-            return Err(self.err(
-                path,
-                format!("a reflectance must be <= 1 per channel (energy conservation), not {v:?}"),
-            ));
+            return Err(
+                self.err(path, format!("a reflectance must be <= 1 per channel (energy conservation), not {v:?}"))
+            );
         }
         Ok(c)
     }
 
-    fn one_of<T: Copy>(
-        &self,
-        path: &[Key],
-        value: &str,
-        options: &[(&str, T)],
-        later: &[&str],
-    ) -> Result<T> {
+    fn one_of<T: Copy>(&self, path: &[Key], value: &str, options: &[(&str, T)], later: &[&str]) -> Result<T> {
         if let Some((_, t)) = options.iter().find(|(name, _)| *name == value) {
             return Ok(*t);
         }
@@ -153,10 +122,7 @@ impl Ctx<'_> {
             return Err(self.err(path, format!("\"{value}\" is not supported yet")));
         }
         let names: Vec<String> = options.iter().map(|(n, _)| format!("\"{n}\"")).collect();
-        Err(self.err(
-            path,
-            format!("unknown value \"{value}\" (expected {})", names.join(", ")),
-        ))
+        Err(self.err(path, format!("unknown value \"{value}\" (expected {})", names.join(", "))))
     }
 }
 
@@ -213,16 +179,10 @@ fn refine_unknown_key(text: &str, table_offset: usize, msg: &str) -> Option<usiz
 }
 
 fn find_key_in_table_at(table: &DeTable, offset: usize, name: &str) -> Option<usize> {
-    table
-        .values()
-        .find_map(|value| find_key_in_value_at(value, offset, name))
+    table.values().find_map(|value| find_key_in_value_at(value, offset, name))
 }
 
-fn find_key_in_value_at(
-    value: &toml::Spanned<DeValue>,
-    offset: usize,
-    name: &str,
-) -> Option<usize> {
+fn find_key_in_value_at(value: &toml::Spanned<DeValue>, offset: usize, name: &str) -> Option<usize> {
     match value.get_ref() {
         DeValue::Table(t) => {
             if (value.span().contains(&offset) || value.span().start == offset)
@@ -258,22 +218,11 @@ pub fn load(path: &Path, overrides: &Overrides) -> Result<Scene> {
 pub fn parse(path: &Path, text: &str, overrides: &Overrides) -> Result<Scene> {
     let mut desc: SceneDesc = toml::from_str(text).map_err(|e| {
         let msg = e.message().trim().to_string();
-        let offset = e
-            .span()
-            .map(|s| refine_unknown_key(text, s.start, &msg).unwrap_or(s.start));
-        Error::Scene {
-            file: path.to_path_buf(),
-            at: offset.map(|o| Location::from_offset(text, o)),
-            msg,
-        }
+        let offset = e.span().map(|s| refine_unknown_key(text, s.start, &msg).unwrap_or(s.start));
+        Error::Scene { file: path.to_path_buf(), at: offset.map(|o| Location::from_offset(text, o)), msg }
     })?;
     let overridden = apply_overrides(&mut desc, overrides);
-    let ctx = Ctx {
-        file: path,
-        text,
-        doc: DeTable::parse(text).ok(),
-        overridden,
-    };
+    let ctx = Ctx { file: path, text, doc: DeTable::parse(text).ok(), overridden };
     build(&ctx, desc, path.parent().unwrap_or(Path::new(".")))
 }
 
@@ -310,10 +259,7 @@ fn apply_overrides(desc: &mut SceneDesc, o: &Overrides) -> BTreeSet<&'static str
 fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Scene> {
     let render = render_settings(ctx, &desc.render)?;
     if let Some((name, _)) = desc.media.iter().next() {
-        return Err(ctx.err(
-            &[Key::Name("media"), Key::Name(name)],
-            "participating media are not supported yet",
-        ));
+        return Err(ctx.err(&[Key::Name("media"), Key::Name(name)], "participating media are not supported yet"));
     }
     let materials_by_name = materials(ctx, &desc.materials)?;
     let materials = material_list(ctx, &desc.materials)?;
@@ -333,23 +279,13 @@ fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Scene> {
         if interior.is_some() {
             return Err(ctx.err(&at("interior"), "participating media are not supported yet"));
         }
-        let emission = emission
-            .map(|e| ctx.color(&at("emission"), e))
-            .transpose()?
-            .filter(|e| e.max_element() > 0.0);
+        let emission = emission.map(|e| ctx.color(&at("emission"), e)).transpose()?.filter(|e| e.max_element() > 0.0);
         let light = emission.map(|e| {
-            lights.push(Light::Area {
-                shape: i as u32,
-                emission: e,
-            });
+            lights.push(Light::Area { shape: i as u32, emission: e });
             (lights.len() - 1) as u32
         });
         geometry.push(shape_geometry(ctx, i, sd, dir)?);
-        shapes.push(Shape {
-            material,
-            emission,
-            light,
-        });
+        shapes.push(Shape { material, emission, light });
     }
 
     let mut prims = Vec::new();
@@ -361,14 +297,9 @@ fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Scene> {
     for (i, ld) in desc.lights.iter().enumerate() {
         lights.push(light(ctx, i, ld)?);
     }
-    let background = ctx.color(
-        &[Key::Name("render"), Key::Name("background")],
-        desc.render.background,
-    )?;
+    let background = ctx.color(&[Key::Name("render"), Key::Name("background")], desc.render.background)?;
     let background_light = (background.max_element() > 0.0).then(|| {
-        lights.push(Light::Background {
-            radiance: background,
-        });
+        lights.push(Light::Background { radiance: background });
         (lights.len() - 1) as u32
     });
 
@@ -376,10 +307,7 @@ fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Scene> {
     let photons = photon_settings(ctx, &desc.photons, bounds)?;
 
     let scene_radius = 0.5 * (bounds.1 - bounds.0).length();
-    let lctx = LightContext {
-        shapes: &geometry,
-        scene_radius,
-    };
+    let lctx = LightContext { shapes: &geometry, scene_radius, scene_center: 0.5 * (bounds.0 + bounds.1) };
     let weights: Vec<f32> = lights.iter().map(|l| l.selection_weight(&lctx)).collect();
     let light_cdf = cumulative(&weights);
 
@@ -425,10 +353,7 @@ fn render_settings(ctx: &Ctx, r: &RenderDesc) -> Result<RenderSettings> {
     let integrator = ctx.one_of(
         &at("integrator"),
         &r.integrator,
-        &[
-            ("photon", IntegratorKind::Photon),
-            ("path", IntegratorKind::Path),
-        ],
+        &[("photon", IntegratorKind::Photon), ("path", IntegratorKind::Path)],
         &["sppm", "bdpt", "radiosity"],
     )?;
     if r.width == 0 {
@@ -441,10 +366,7 @@ fn render_settings(ctx: &Ctx, r: &RenderDesc) -> Result<RenderSettings> {
     if pixels > MAX_PIXELS {
         return Err(ctx.err(
             &at("width"),
-            format!(
-                "image of {} x {} pixels is too large to allocate (limit {MAX_PIXELS} pixels)",
-                r.width, r.height
-            ),
+            format!("image of {} x {} pixels is too large to allocate (limit {MAX_PIXELS} pixels)", r.width, r.height),
         ));
     }
     if r.spp == 0 {
@@ -477,10 +399,7 @@ fn camera(ctx: &Ctx, c: &CameraDesc, r: &RenderSettings) -> Result<Camera> {
     }
     let fov = ctx.finite(&at("fov"), c.fov)?;
     if !(fov > 0.0 && fov < 180.0) {
-        return Err(ctx.err(
-            &at("fov"),
-            format!("must lie strictly between 0 and 180 degrees, not {fov}"),
-        ));
+        return Err(ctx.err(&at("fov"), format!("must lie strictly between 0 and 180 degrees, not {fov}")));
     }
     let aperture = ctx.finite(&at("aperture"), c.aperture)?;
     if aperture < 0.0 {
@@ -490,9 +409,7 @@ fn camera(ctx: &Ctx, c: &CameraDesc, r: &RenderSettings) -> Result<Camera> {
         Some(f) => ctx.positive(&at("focus_distance"), f)?,
         None => (look_at - position).length(),
     };
-    Ok(Camera::new(
-        position, look_at, up, fov, aperture, focus, r.width, r.height,
-    ))
+    Ok(Camera::new(position, look_at, up, fov, aperture, focus, r.width, r.height))
 }
 
 fn photon_settings(ctx: &Ctx, p: &PhotonsDesc, bounds: (Vec3, Vec3)) -> Result<PhotonSettings> {
@@ -507,19 +424,10 @@ fn photon_settings(ctx: &Ctx, p: &PhotonsDesc, bounds: (Vec3, Vec3)) -> Result<P
     let filter = ctx.one_of(
         &at("filter"),
         &p.filter,
-        &[
-            ("none", Filter::None),
-            ("cone", Filter::Cone),
-            ("gaussian", Filter::Gaussian),
-        ],
+        &[("none", Filter::None), ("cone", Filter::Cone), ("gaussian", Filter::Gaussian)],
         &[],
     )?;
-    let gather = ctx.one_of(
-        &at("gather"),
-        &p.gather,
-        &[("final", Gather::Final), ("direct", Gather::Direct)],
-        &[],
-    )?;
+    let gather = ctx.one_of(&at("gather"), &p.gather, &[("final", Gather::Final), ("direct", Gather::Direct)], &[])?;
     if p.final_gather_rays == 0 {
         return Err(ctx.err(&at("final_gather_rays"), "must be at least 1"));
     }
@@ -539,16 +447,9 @@ fn photon_settings(ctx: &Ctx, p: &PhotonsDesc, bounds: (Vec3, Vec3)) -> Result<P
 /// Material indices by name (in file order of the sorted map).
 fn materials(ctx: &Ctx, descs: &BTreeMap<String, MaterialDesc>) -> Result<BTreeMap<String, u32>> {
     if descs.is_empty() {
-        return Err(ctx.err(
-            &[],
-            "the scene has no [materials.NAME]: at least one is required",
-        ));
+        return Err(ctx.err(&[], "the scene has no [materials.NAME]: at least one is required"));
     }
-    Ok(descs
-        .keys()
-        .enumerate()
-        .map(|(i, k)| (k.clone(), i as u32))
-        .collect())
+    Ok(descs.keys().enumerate().map(|(i, k)| (k.clone(), i as u32)).collect())
 }
 
 /// The materials, in the order of [`materials`]' indices.
@@ -556,20 +457,14 @@ fn material_list(ctx: &Ctx, descs: &BTreeMap<String, MaterialDesc>) -> Result<Ve
     descs
         .iter()
         .map(|(name, d)| {
-            let at = |key| {
-                [
-                    Key::Name("materials"),
-                    Key::Name(name.as_str()),
-                    Key::Name(key),
-                ]
-            };
+            let at = |key| [Key::Name("materials"), Key::Name(name.as_str()), Key::Name(key)];
             Ok(match d {
-                MaterialDesc::Diffuse { albedo } => Material::Diffuse(Diffuse {
-                    albedo: ctx.reflectance(&at("albedo"), *albedo)?,
-                }),
-                MaterialDesc::Mirror { reflectance } => Material::Mirror(Mirror {
-                    reflectance: ctx.reflectance(&at("reflectance"), *reflectance)?,
-                }),
+                MaterialDesc::Diffuse { albedo } => {
+                    Material::Diffuse(Diffuse { albedo: ctx.reflectance(&at("albedo"), *albedo)? })
+                }
+                MaterialDesc::Mirror { reflectance } => {
+                    Material::Mirror(Mirror { reflectance: ctx.reflectance(&at("reflectance"), *reflectance)? })
+                }
                 MaterialDesc::Dielectric { ior, tint } => Material::Dielectric(Dielectric {
                     ior: ctx.positive(&at("ior"), *ior)?,
                     tint: ctx.reflectance(&at("tint"), *tint)?,
@@ -584,10 +479,7 @@ fn material_list(ctx: &Ctx, descs: &BTreeMap<String, MaterialDesc>) -> Result<Ve
                         MaterialDesc::Measured { .. } => "measured",
                         _ => "subsurface",
                     };
-                    return Err(ctx.err(
-                        &at("type"),
-                        format!("material type \"{kind}\" is not supported yet"),
-                    ));
+                    return Err(ctx.err(&at("type"), format!("material type \"{kind}\" is not supported yet")));
                 }
             })
         })
@@ -601,12 +493,7 @@ fn shape_geometry(ctx: &Ctx, i: usize, sd: &ShapeDesc, dir: &Path) -> Result<Geo
             center: ctx.vec3(&at("center"), *center)?,
             radius: ctx.positive(&at("radius"), *radius)?,
         }),
-        ShapeDesc::Quad {
-            origin,
-            edge_u,
-            edge_v,
-            ..
-        } => {
+        ShapeDesc::Quad { origin, edge_u, edge_v, .. } => {
             let o = ctx.vec3(&at("origin"), *origin)?;
             let u = ctx.vec3(&at("edge_u"), *edge_u)?;
             let v = ctx.vec3(&at("edge_v"), *edge_v)?;
@@ -617,13 +504,7 @@ fn shape_geometry(ctx: &Ctx, i: usize, sd: &ShapeDesc, dir: &Path) -> Result<Geo
                 )
             })?)
         }
-        ShapeDesc::Mesh {
-            file,
-            scale,
-            rotate,
-            translate,
-            ..
-        } => {
+        ShapeDesc::Mesh { file, scale, rotate, translate, .. } => {
             let s = ctx.vec3(&at("scale"), scale.factors())?;
             if s.abs().min_element() == 0.0 {
                 return Err(ctx.err(&at("scale"), "scale factors must be non-zero"));
@@ -631,12 +512,7 @@ fn shape_geometry(ctx: &Ctx, i: usize, sd: &ShapeDesc, dir: &Path) -> Result<Geo
             let rot = match rotate {
                 Some(r) => {
                     let axis = ctx.direction(
-                        &[
-                            Key::Name("shapes"),
-                            Key::Index(i),
-                            Key::Name("rotate"),
-                            Key::Name("axis"),
-                        ],
+                        &[Key::Name("shapes"), Key::Index(i), Key::Name("rotate"), Key::Name("axis")],
                         r.axis,
                     )?;
                     let deg = ctx.finite(&at("rotate"), r.degrees)?;
@@ -649,8 +525,7 @@ fn shape_geometry(ctx: &Ctx, i: usize, sd: &ShapeDesc, dir: &Path) -> Result<Geo
             let m = Mat4::from_translation(t) * Mat4::from_mat3(linear);
             let path = dir.join(file);
             Geometry::Mesh(
-                load_obj(&path, m, linear)
-                    .map_err(|msg| ctx.err(&at("file"), format!("{}: {msg}", path.display())))?,
+                load_obj(&path, m, linear).map_err(|msg| ctx.err(&at("file"), format!("{}: {msg}", path.display())))?,
             )
         }
     })
@@ -659,12 +534,7 @@ fn shape_geometry(ctx: &Ctx, i: usize, sd: &ShapeDesc, dir: &Path) -> Result<Geo
 /// Read a Wavefront OBJ, triangulated, transformed by `m` (normals by the
 /// inverse transpose of its linear part).
 fn load_obj(path: &Path, m: Mat4, linear: Mat3) -> std::result::Result<Mesh, String> {
-    let opts = tobj::LoadOptions {
-        single_index: true,
-        triangulate: true,
-        ignore_points: true,
-        ignore_lines: true,
-    };
+    let opts = tobj::LoadOptions { single_index: true, triangulate: true, ignore_points: true, ignore_lines: true };
     let (models, _materials) = tobj::load_obj(path, &opts).map_err(|e| match e {
         tobj::LoadError::OpenFileFailed => "cannot open the OBJ file".to_string(),
         other => format!("not a valid OBJ file ({other})"),
@@ -688,11 +558,7 @@ fn load_obj(path: &Path, m: Mat4, linear: Mat3) -> std::result::Result<Mesh, Str
         }
         if mesh.normals.len() == mesh.positions.len() && !mesh.normals.is_empty() {
             for n in mesh.normals.chunks_exact(3) {
-                normals.push(
-                    (normal_m * Vec3::new(n[0], n[1], n[2]))
-                        .try_normalize()
-                        .unwrap_or(Vec3::ZERO),
-                );
+                normals.push((normal_m * Vec3::new(n[0], n[1], n[2])).try_normalize().unwrap_or(Vec3::ZERO));
             }
         } else {
             all_have_normals = false;
@@ -708,29 +574,16 @@ fn load_obj(path: &Path, m: Mat4, linear: Mat3) -> std::result::Result<Mesh, Str
     if !all_have_normals || normals.contains(&Vec3::ZERO) {
         normals.clear();
     }
-    Mesh::new(positions, normals, triangles)
-        .ok_or_else(|| "the OBJ file has no triangle of non-zero area".to_string())
+    Mesh::new(positions, normals, triangles).ok_or_else(|| "the OBJ file has no triangle of non-zero area".to_string())
 }
 
 fn push_prims(prims: &mut Vec<Prim>, shape: u32, g: &Geometry) {
     match g {
-        Geometry::Sphere(s) => prims.push(Prim {
-            geom: PrimGeom::Sphere(*s),
-            shape,
-            index: 0,
-        }),
-        Geometry::Quad(q) => prims.push(Prim {
-            geom: PrimGeom::Quad(*q),
-            shape,
-            index: 0,
-        }),
+        Geometry::Sphere(s) => prims.push(Prim { geom: PrimGeom::Sphere(*s), shape, index: 0 }),
+        Geometry::Quad(q) => prims.push(Prim { geom: PrimGeom::Quad(*q), shape, index: 0 }),
         Geometry::Mesh(m) => {
             for i in 0..m.triangles.len() {
-                prims.push(Prim {
-                    geom: PrimGeom::Triangle(m.triangle(i)),
-                    shape,
-                    index: i as u32,
-                });
+                prims.push(Prim { geom: PrimGeom::Triangle(m.triangle(i)), shape, index: i as u32 });
             }
         }
     }
@@ -743,23 +596,12 @@ fn bounds_of(geometry: &[Geometry]) -> (Vec3, Vec3) {
         let (a, b) = match g {
             Geometry::Sphere(s) => (s.center - s.radius, s.center + s.radius),
             Geometry::Quad(q) => {
-                let c = [
-                    q.origin,
-                    q.origin + q.u,
-                    q.origin + q.v,
-                    q.origin + q.u + q.v,
-                ];
-                (
-                    c.iter().fold(c[0], |m, p| m.min(*p)),
-                    c.iter().fold(c[0], |m, p| m.max(*p)),
-                )
+                let c = [q.origin, q.origin + q.u, q.origin + q.v, q.origin + q.u + q.v];
+                (c.iter().fold(c[0], |m, p| m.min(*p)), c.iter().fold(c[0], |m, p| m.max(*p)))
             }
-            Geometry::Mesh(m) => m
-                .positions
-                .iter()
-                .fold((m.positions[0], m.positions[0]), |(l, h), p| {
-                    (l.min(*p), h.max(*p))
-                }),
+            Geometry::Mesh(m) => {
+                m.positions.iter().fold((m.positions[0], m.positions[0]), |(l, h), p| (l.min(*p), h.max(*p)))
+            }
         };
         lo = lo.min(a);
         hi = hi.max(b);
@@ -770,37 +612,24 @@ fn bounds_of(geometry: &[Geometry]) -> (Vec3, Vec3) {
 fn light(ctx: &Ctx, i: usize, ld: &LightDesc) -> Result<Light> {
     let at = |key| [Key::Name("lights"), Key::Index(i), Key::Name(key)];
     Ok(match ld {
-        LightDesc::Point {
-            position,
-            intensity,
-        } => Light::Point {
+        LightDesc::Point { position, intensity } => Light::Point {
             position: ctx.vec3(&at("position"), *position)?,
             intensity: ctx.color(&at("intensity"), *intensity)?,
         },
-        LightDesc::Spot {
-            position,
-            look_at,
-            intensity,
-            cone_angle,
-            falloff_start,
-        } => {
+        LightDesc::Spot { position, look_at, intensity, cone_angle, falloff_start } => {
             let p = ctx.vec3(&at("position"), *position)?;
             let axis = (ctx.vec3(&at("look_at"), *look_at)? - p)
                 .try_normalize()
                 .ok_or_else(|| ctx.err(&at("look_at"), "must differ from the light position"))?;
             let cone = ctx.finite(&at("cone_angle"), *cone_angle)?;
             if !(cone > 0.0 && cone <= 180.0) {
-                return Err(ctx.err(
-                    &at("cone_angle"),
-                    format!("must lie in (0, 180] degrees, not {cone}"),
-                ));
+                return Err(ctx.err(&at("cone_angle"), format!("must lie in (0, 180] degrees, not {cone}")));
             }
             let start = ctx.finite(&at("falloff_start"), *falloff_start)?;
             if !(0.0..=cone).contains(&start) {
-                return Err(ctx.err(
-                    &at("falloff_start"),
-                    format!("must lie in [0, cone_angle = {cone}] degrees, not {start}"),
-                ));
+                return Err(
+                    ctx.err(&at("falloff_start"), format!("must lie in [0, cone_angle = {cone}] degrees, not {start}"))
+                );
             }
             Light::Spot {
                 position: p,
@@ -810,10 +639,7 @@ fn light(ctx: &Ctx, i: usize, ld: &LightDesc) -> Result<Light> {
                 cos_start: start.to_radians().cos(),
             }
         }
-        LightDesc::Directional {
-            direction,
-            irradiance,
-        } => Light::Directional {
+        LightDesc::Directional { direction, irradiance } => Light::Directional {
             dir: ctx.direction(&at("direction"), *direction)?,
             irradiance: ctx.color(&at("irradiance"), *irradiance)?,
         },

@@ -304,24 +304,9 @@ impl ShapeDesc {
     #[must_use]
     pub fn common(&self) -> (&str, Option<V3>, Option<&str>) {
         match self {
-            ShapeDesc::Sphere {
-                material,
-                emission,
-                interior,
-                ..
-            }
-            | ShapeDesc::Quad {
-                material,
-                emission,
-                interior,
-                ..
-            }
-            | ShapeDesc::Mesh {
-                material,
-                emission,
-                interior,
-                ..
-            } => (material, *emission, interior.as_deref()),
+            ShapeDesc::Sphere { material, emission, interior, .. }
+            | ShapeDesc::Quad { material, emission, interior, .. }
+            | ShapeDesc::Mesh { material, emission, interior, .. } => (material, *emission, interior.as_deref()),
         }
     }
 }

@@ -163,6 +163,7 @@ impl Scene {
         LightContext {
             shapes: &self.geometry,
             scene_radius: self.bounding_radius(),
+            scene_center: self.bounding_center(),
         }
     }
 
@@ -199,20 +200,12 @@ impl Scene {
             Geometry::Mesh(m) => {
                 let ng = m.triangle(index as usize).cross().normalize();
                 // Keep the shading normal on the geometric front side.
-                let ns = m
-                    .shading_normal(index as usize, h.uv)
-                    .map_or(ng, |ns| if ns.dot(ng) < 0.0 { -ns } else { ns });
+                let ns =
+                    m.shading_normal(index as usize, h.uv).map_or(ng, |ns| if ns.dot(ng) < 0.0 { -ns } else { ns });
                 (ng, ns)
             }
         };
-        Some(Hit {
-            t: h.t,
-            p,
-            shading: Shading { n, ng },
-            front: ray.dir.dot(ng) < 0.0,
-            shape,
-            prim: h.prim,
-        })
+        Some(Hit { t: h.t, p, shading: Shading { n, ng }, front: ray.dir.dot(ng) < 0.0, shape, prim: h.prim })
     }
 
     /// Whether the segment from `hit` toward `wi` is blocked before `dist`.
@@ -220,11 +213,7 @@ impl Scene {
     pub fn occluded(&self, from: &Hit, wi: Vec3, dist: f32) -> bool {
         let mut ray = spawn(from, wi);
         // Stop just short of the light's surface so it does not block itself.
-        ray.t_max = if dist.is_finite() {
-            dist * (1.0 - 1e-4)
-        } else {
-            f32::INFINITY
-        };
+        ray.t_max = if dist.is_finite() { dist * (1.0 - 1e-4) } else { f32::INFINITY };
         self.accel.occluded(&ray)
     }
 
@@ -249,10 +238,7 @@ impl Scene {
         if self.light_cdf.is_empty() {
             return None;
         }
-        let i = self
-            .light_cdf
-            .partition_point(|&c| c <= u)
-            .min(self.light_cdf.len() - 1);
+        let i = self.light_cdf.partition_point(|&c| c <= u).min(self.light_cdf.len() - 1);
         let p = self.light_pick_prob(i);
         (p > 0.0).then_some((i, p))
     }
@@ -268,10 +254,5 @@ impl Scene {
 /// A ray leaving the surface at `hit` in direction `dir`.
 #[must_use]
 pub fn spawn(hit: &Hit, dir: Vec3) -> Ray {
-    Ray {
-        origin: hit.p,
-        dir,
-        t_max: f32::INFINITY,
-        from_prim: hit.prim,
-    }
+    Ray { origin: hit.p, dir, t_max: f32::INFINITY, from_prim: hit.prim }
 }

@@ -4,7 +4,8 @@
 #![allow(dead_code)]
 
 use photon_render::film::Film;
-use photon_render::scene::{self, Overrides, Scene};
+use photon_render::photon::{PhotonMaps, PhotonPassOptions, photon_pass};
+use photon_render::scene::{self, IntegratorKind, Overrides, Scene};
 use std::path::{Path, PathBuf};
 
 /// A scene from TOML text (relative files resolve against `tests/`).
@@ -13,15 +14,18 @@ pub fn scene(text: &str) -> Scene {
     scene::build::parse(&path, text, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// Render on a rayon pool of `threads` threads.
+/// Render on a rayon pool of `threads` threads, running the photon pass
+/// first when the scene's integrator needs it.
 pub fn render(scene: &Scene, threads: usize) -> Film {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap();
-    pool.install(|| photon_render::render::render(scene, &|_| {}))
-        .unwrap()
-        .film
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let maps = if scene.render.integrator == IntegratorKind::Photon {
+            photon_pass(scene, scene.photons.global, scene.photons.caustic, PhotonPassOptions::default(), &|_| {})
+        } else {
+            PhotonMaps::default()
+        };
+        photon_render::render::render(scene, &maps, &|_| {}).unwrap().film
+    })
 }
 
 /// The project root.

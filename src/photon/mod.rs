@@ -1,0 +1,13 @@
+//! Photon mapping: the compact photon record ([`record`]), the photon map
+//! with its kd-tree and radiance estimate ([`map`]), projection maps that
+//! aim caustic photons at specular objects ([`projection`]), and the photon
+//! pass that fills the maps ([`trace`]).
+
+pub mod map;
+pub mod projection;
+pub mod record;
+pub mod trace;
+
+pub use map::{EstimateParams, Neighbor, PhotonMap};
+pub use record::Photon;
+pub use trace::{PhotonMaps, PhotonPassOptions, photon_pass};

@@ -1,0 +1,250 @@
+//! The photon pass: photons leave the lights (chosen in proportion to
+//! power), bounce through the scene, and are stored where they land on
+//! non-specular surfaces.
+//!
+//! - Each photon starts with Phi_light / (n p_light), p_light its light's
+//!   choice probability (so Phi_total / n when lights are chosen by power).
+//! - Mirrors and glass reflect or refract it (sampled by their Fresnel
+//!   weights) and never store it. A diffuse surface stores it, then Russian
+//!   roulette keeps it with probability P = max channel of the sampled
+//!   weight (the albedo, for Lambert) and scales its power by weight / P:
+//!   unbiased, and a surviving photon's power stays comparable.
+//! - The global map keeps every diffuse hit (paths L (S|D)* D); the caustic
+//!   map keeps the first diffuse hit after one or more specular bounces
+//!   (L S+ D) and stops there. The caustic pass aims its photons at
+//!   specular objects through projection maps.
+//! - Photon i of map m draws every random number from its own stream
+//!   (seed, m, i), and chunks are concatenated in order: the maps are
+//!   identical at any thread count.
+
+use super::map::PhotonMap;
+use super::projection::{ProjectionMap, Restricts, Target};
+use super::record::{CAUSTIC, Photon};
+use crate::color::{Rgb, luminance};
+use crate::light::Emission;
+use crate::material::Transport;
+use crate::math::{NO_PRIM, Ray};
+use crate::sampling::{Pass, Rng};
+use crate::scene::{Scene, spawn};
+use crate::shape::Geometry;
+use rayon::prelude::*;
+
+/// Photons traced per parallel work item.
+const CHUNK: u64 = 4096;
+
+/// Switches of the photon pass (for tests and benches).
+#[derive(Debug, Clone, Copy)]
+pub struct PhotonPassOptions {
+    /// Aim caustic photons with projection maps (otherwise emit them like
+    /// global photons and keep only the L S+ D ones).
+    pub projection_maps: bool,
+}
+
+impl Default for PhotonPassOptions {
+    fn default() -> Self {
+        PhotonPassOptions { projection_maps: true }
+    }
+}
+
+/// The maps of one scene.
+#[derive(Debug, Default)]
+pub struct PhotonMaps {
+    /// Every diffuse hit.
+    pub global: PhotonMap,
+    /// L S+ D hits.
+    pub caustic: PhotonMap,
+    /// Wall-clock seconds of the whole pass (tracing and building).
+    pub seconds: f64,
+}
+
+/// Which map a photon is traced for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum MapKind {
+    Global,
+    Caustic,
+}
+
+/// Run the photon pass: `global` and `caustic` photons emitted. Calls
+/// `progress(n)` as photons are traced.
+pub fn photon_pass(
+    scene: &Scene,
+    global: u64,
+    caustic: u64,
+    options: PhotonPassOptions,
+    progress: &(dyn Fn(u64) + Sync),
+) -> PhotonMaps {
+    let start = std::time::Instant::now();
+    let global_map =
+        PhotonMap::build(trace_many(scene, global, &Aim::everywhere(scene), MapKind::Global, progress), global);
+    let aim = if options.projection_maps { Aim::at_specular(scene) } else { Aim::everywhere(scene) };
+    let caustic_map = PhotonMap::build(trace_many(scene, caustic, &aim, MapKind::Caustic, progress), caustic);
+    PhotonMaps { global: global_map, caustic: caustic_map, seconds: start.elapsed().as_secs_f64() }
+}
+
+/// How photons leave the lights: each light's choice probability and, for
+/// the caustic pass, its projection map.
+struct Aim {
+    cdf: Vec<f32>,
+    probs: Vec<f32>,
+    maps: Vec<Option<ProjectionMap>>,
+}
+
+impl Aim {
+    /// Lights by power, no projection.
+    fn everywhere(scene: &Scene) -> Self {
+        let n = scene.lights.len();
+        Self::from_weights(scene, vec![None; n], |_| 1.0)
+    }
+
+    /// Lights by power times the fraction of their emission aimed at
+    /// specular shapes.
+    fn at_specular(scene: &Scene) -> Self {
+        let ctx = scene.light_context();
+        let targets = specular_targets(scene);
+        let maps: Vec<Option<ProjectionMap>> = scene
+            .lights
+            .iter()
+            .map(|l| if targets.is_empty() { None } else { ProjectionMap::build(l, &ctx, &targets) })
+            .collect();
+        let fractions: Vec<f32> = maps.iter().map(|m| m.as_ref().map_or(1.0, |m| m.fraction)).collect();
+        if targets.is_empty() {
+            // No specular shape: no photon can follow L S+ D.
+            return Aim { cdf: Vec::new(), probs: Vec::new(), maps };
+        }
+        Self::from_weights(scene, maps, |i| fractions[i])
+    }
+
+    fn from_weights(scene: &Scene, maps: Vec<Option<ProjectionMap>>, scale: impl Fn(usize) -> f32) -> Self {
+        let ctx = scene.light_context();
+        let w: Vec<f64> =
+            scene.lights.iter().enumerate().map(|(i, l)| f64::from(l.selection_weight(&ctx) * scale(i))).collect();
+        let total: f64 = w.iter().sum();
+        if total <= 0.0 {
+            return Aim { cdf: Vec::new(), probs: Vec::new(), maps };
+        }
+        let probs: Vec<f32> = w.iter().map(|x| (x / total) as f32).collect();
+        let mut acc = 0.0;
+        let mut cdf: Vec<f32> = w
+            .iter()
+            .map(|x| {
+                acc += x;
+                (acc / total) as f32
+            })
+            .collect();
+        if let Some(last) = cdf.last_mut() {
+            *last = 1.0;
+        }
+        Aim { cdf, probs, maps }
+    }
+
+    /// Choose a light: (index, probability).
+    fn pick(&self, u: f32) -> Option<(usize, f32)> {
+        if self.cdf.is_empty() {
+            return None;
+        }
+        let i = self.cdf.partition_point(|&c| c <= u).min(self.cdf.len() - 1);
+        (self.probs[i] > 0.0).then(|| (i, self.probs[i]))
+    }
+}
+
+/// Bounding spheres of every specular (delta) shape.
+fn specular_targets(scene: &Scene) -> Vec<Target> {
+    scene
+        .shapes
+        .iter()
+        .zip(&scene.geometry)
+        .filter(|(s, _)| scene.materials[s.material as usize].is_delta())
+        .map(|(_, g)| match g {
+            Geometry::Sphere(s) => (s.center, s.radius),
+            Geometry::Quad(q) => (q.origin + 0.5 * (q.u + q.v), 0.5 * (q.u + q.v).length().max((q.u - q.v).length())),
+            Geometry::Mesh(m) => {
+                let (lo, hi) =
+                    m.positions.iter().fold((m.positions[0], m.positions[0]), |(l, h), p| (l.min(*p), h.max(*p)));
+                (0.5 * (lo + hi), 0.5 * (hi - lo).length())
+            }
+        })
+        .collect()
+}
+
+fn trace_many(scene: &Scene, n: u64, aim: &Aim, kind: MapKind, progress: &(dyn Fn(u64) + Sync)) -> Vec<Photon> {
+    let pass = match kind {
+        MapKind::Global => Pass::GlobalPhotons,
+        MapKind::Caustic => Pass::CausticPhotons,
+    };
+    let chunks: Vec<Vec<Photon>> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut out = Vec::new();
+            let (lo, hi) = (c * CHUNK, ((c + 1) * CHUNK).min(n));
+            for i in lo..hi {
+                let mut rng = Rng::new(scene.render.seed, pass, i, 0);
+                if let Some((e, power)) = emit(scene, aim, n, &mut rng) {
+                    trace_photon(scene, &e, power, kind, &mut rng, &mut out);
+                }
+            }
+            progress(hi - lo);
+            out
+        })
+        .collect();
+    chunks.concat()
+}
+
+/// Emit one of `n` photons: the emission and the photon's flux.
+fn emit(scene: &Scene, aim: &Aim, n: u64, rng: &mut Rng) -> Option<(Emission, Rgb)> {
+    let (li, p) = aim.pick(rng.f32())?;
+    let light = &scene.lights[li];
+    let ctx = scene.light_context();
+    let (mut u_pos, mut u_dir) = (rng.vec2(), rng.vec2());
+    let mut scale = 1.0;
+    if let Some(map) = &aim.maps[li] {
+        let u = map.sample(rng)?;
+        match map.restricts {
+            Restricts::Direction => u_dir = u,
+            Restricts::Position => u_pos = u,
+        }
+        scale = map.fraction;
+    }
+    let e = light.sample_le(&ctx, u_pos, u_dir)?;
+    let power = e.power * (scale / (n as f32 * p));
+    Some((e, power))
+}
+
+/// Follow one photon, storing it into `out` as `kind` requires.
+fn trace_photon(scene: &Scene, e: &Emission, mut power: Rgb, kind: MapKind, rng: &mut Rng, out: &mut Vec<Photon>) {
+    let from_prim = e.surface.map_or(NO_PRIM, |(shape, index)| scene.accel().slot_of(shape, index));
+    let mut ray = Ray { origin: e.origin, dir: e.dir, t_max: f32::INFINITY, from_prim };
+    // Scattering events so far, and whether all were specular.
+    let mut bounces = 0u32;
+    let mut only_specular = true;
+    loop {
+        let Some(hit) = scene.intersect(&ray) else { return };
+        let mat = scene.material(&hit);
+        let wo = -ray.dir;
+        if !mat.is_delta() {
+            let caustic = only_specular && bounces > 0;
+            if kind == MapKind::Global || caustic {
+                let flags = (bounces.min(255) as u16) | if caustic { CAUSTIC } else { 0 };
+                out.push(Photon::new(hit.p, wo, power, [rng.f32(), rng.f32(), rng.f32()], flags));
+            }
+            if kind == MapKind::Caustic {
+                return;
+            }
+            only_specular = false;
+        }
+        if bounces >= scene.render.max_depth {
+            return;
+        }
+        bounces += 1;
+        let (u, u_lobe) = (rng.vec2(), rng.f32());
+        let Some(s) = mat.sample(&hit.shading, wo, u, u_lobe, Transport::Importance) else { return };
+        let survive = s.weight.max_element().min(1.0);
+        if survive <= 0.0 || rng.f32() >= survive {
+            return;
+        }
+        power *= s.weight / survive;
+        if luminance(power) <= 0.0 {
+            return;
+        }
+        ray = spawn(&hit, s.wi);
+    }
+}

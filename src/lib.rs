@@ -21,6 +21,8 @@ pub mod render;
 pub mod report;
 pub mod sampling;
 pub mod scene;
+pub mod sequence;
 pub mod shape;
+pub mod sheet;
 
 pub use error::{Error, Result};

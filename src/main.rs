@@ -6,11 +6,15 @@
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use photon_render::error::{Error, Result};
+use photon_render::film::Film;
 use photon_render::film::{check_writable, write_atomically};
+use photon_render::integrator::photon::estimate_params;
 use photon_render::photon::{PhotonMap, PhotonMaps, PhotonPassOptions, photon_pass};
 use photon_render::render::{RenderStats, Rendered, render, show_photons, tile_count};
 use photon_render::report::{ImageReport, MapReport, PhotonMaps as ReportMaps, Rays, Report, Seconds};
 use photon_render::scene::{self, Gather, IntegratorKind, Overrides};
+use photon_render::sequence;
+use photon_render::sheet::write_sheet;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -42,15 +46,16 @@ struct Cli {
     /// Worker threads (default: all cores).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     threads: Option<u32>,
-    /// Photons emitted for both the global and the caustic map.
-    #[arg(long, value_name = "N")]
-    photons: Option<u64>,
-    /// Photons emitted for the global map.
-    #[arg(long, value_name = "N")]
-    global_photons: Option<u64>,
-    /// Photons emitted for the caustic map.
-    #[arg(long, value_name = "N")]
-    caustic_photons: Option<u64>,
+    /// Photons emitted for both maps: N, or a sequence A..B (A, 2A, 4A, ...,
+    /// B), A..B:S (steps of S) or A,B,C, one image per count plus a sheet.
+    #[arg(long, value_name = "N|A..B|A..B:S|A,B,C")]
+    photons: Option<String>,
+    /// Photons emitted for the global map (N or a sequence).
+    #[arg(long, value_name = "N|SEQUENCE")]
+    global_photons: Option<String>,
+    /// Photons emitted for the caustic map (N or a sequence).
+    #[arg(long, value_name = "N|SEQUENCE")]
+    caustic_photons: Option<String>,
     /// Photons per radiance estimate.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     k: Option<u32>,
@@ -103,23 +108,77 @@ fn default_output(scene: &Path) -> PathBuf {
     PathBuf::from(format!("{stem}.png"))
 }
 
+/// Photon counts the command line asks for: fixed per map, or one map (or
+/// both) running through a sequence.
+struct PhotonCounts {
+    global: Option<u64>,
+    caustic: Option<u64>,
+    /// The sequence, and whether it sets the global and the caustic map.
+    sequence: Option<(Vec<u64>, bool, bool)>,
+}
+
+fn photon_counts(cli: &Cli) -> Result<PhotonCounts> {
+    let parse = |flag: &str, spec: &Option<String>| -> Result<Option<Vec<u64>>> {
+        let Some(spec) = spec.as_deref() else { return Ok(None) };
+        let counts = sequence::parse_counts(spec).map_err(|e| Error::Usage(format!("--{flag}: {e}")))?;
+        match counts.iter().find(|&&n| n > scene::build::MAX_PHOTONS) {
+            Some(n) => Err(Error::Usage(format!("--{flag}: {n} photons is more than a map may hold"))),
+            None => Ok(Some(counts)),
+        }
+    };
+    let both = parse("photons", &cli.photons)?;
+    let global = parse("global-photons", &cli.global_photons)?.or_else(|| both.clone());
+    let caustic = parse("caustic-photons", &cli.caustic_photons)?.or_else(|| both.clone());
+    let single = |v: &Option<Vec<u64>>| v.as_ref().filter(|v| v.len() == 1).map(|v| v[0]);
+    let (gs, cs) = (global.as_ref().is_some_and(|v| v.len() > 1), caustic.as_ref().is_some_and(|v| v.len() > 1));
+    let sequence = match (gs, cs) {
+        (false, false) => None,
+        (true, true) if global == caustic => global.clone().map(|v| (v, true, true)),
+        (true, true) => return Err(Error::Usage("only one photon-count sequence at a time".into())),
+        (true, false) => global.clone().map(|v| (v, true, false)),
+        (false, true) => caustic.clone().map(|v| (v, false, true)),
+    };
+    Ok(PhotonCounts { global: single(&global), caustic: single(&caustic), sequence })
+}
+
 fn run(cli: &Cli) -> Result<()> {
     let start = Instant::now();
+    let counts = photon_counts(cli)?;
     let overrides = Overrides {
         width: cli.width,
         height: cli.height,
         spp: cli.spp,
         integrator: cli.integrator.clone(),
         seed: cli.seed,
-        global_photons: cli.global_photons.or(cli.photons),
-        caustic_photons: cli.caustic_photons.or(cli.photons),
+        global_photons: counts.global,
+        caustic_photons: counts.caustic,
         k: cli.k,
     };
     let scene = scene::load(&cli.scene, &overrides)?;
     let load_seconds = start.elapsed().as_secs_f64();
 
     let outputs = if cli.outputs.is_empty() { vec![default_output(&cli.scene)] } else { cli.outputs.clone() };
-    for out in &outputs {
+    // One image per photon count (or just one), each written to every output.
+    let runs: Vec<(u64, u64, Vec<PathBuf>)> = match &counts.sequence {
+        None => vec![(scene.photons.global, scene.photons.caustic, outputs.clone())],
+        Some((seq, sets_global, sets_caustic)) => seq
+            .iter()
+            .map(|&n| {
+                let g = if *sets_global { n } else { scene.photons.global };
+                let c = if *sets_caustic { n } else { scene.photons.caustic };
+                (g, c, outputs.iter().map(|o| sequence::numbered(o, n)).collect())
+            })
+            .collect(),
+    };
+    let sheets: Vec<PathBuf> = match &counts.sequence {
+        None => Vec::new(),
+        Some(_) => {
+            let mut s: Vec<PathBuf> = outputs.iter().map(|o| sequence::sheet_path(o)).collect();
+            s.dedup();
+            s
+        }
+    };
+    for out in runs.iter().flat_map(|r| &r.2).chain(&sheets) {
         check_writable(out)?;
     }
     if let Some(report) = &cli.report {
@@ -134,23 +193,91 @@ fn run(cli: &Cli) -> Result<()> {
         .build()
         .map_err(|e| Error::Usage(format!("--threads: cannot start {threads} threads: {e}")))?;
 
+    let mut report = Report::default();
+    let mut films = Vec::new();
+    for (i, (global, caustic, outs)) in runs.iter().enumerate() {
+        let image_start = Instant::now();
+        let label = match &counts.sequence {
+            Some(_) => {
+                format!("image {}/{} ({} photons)", i + 1, runs.len(), if *global > 0 { global } else { caustic })
+            }
+            None => String::new(),
+        };
+        let (rendered, maps, seconds) = render_one(cli, &scene, &pool, *global, *caustic, &label)?;
+        for out in outs {
+            rendered.film.write(out, scene.render.exposure)?;
+        }
+        if rendered.stats.dropped_samples > 0 && !cli.quiet {
+            eprintln!("photon-render: note: dropped {} NaN or infinite samples", rendered.stats.dropped_samples);
+        }
+        let load = if i == 0 { load_seconds } else { 0.0 };
+        report.images.push(ImageReport {
+            scene: cli.scene.display().to_string(),
+            integrator: scene.render.integrator.name().into(),
+            width: scene.render.width,
+            height: scene.render.height,
+            spp: scene.render.spp,
+            seed: scene.render.seed,
+            threads,
+            outputs: outs.iter().map(|p| p.display().to_string()).collect(),
+            seconds: Seconds {
+                load,
+                photon_pass: seconds.0,
+                render: seconds.1,
+                total: load + image_start.elapsed().as_secs_f64(),
+            },
+            rays: Rays { camera: rendered.stats.rays.camera, total: rendered.stats.rays.total },
+            dropped_samples: rendered.stats.dropped_samples,
+            photons: ReportMaps {
+                global: map_report(&maps.global),
+                caustic: map_report(&maps.caustic),
+                volume: MapReport::default(),
+            },
+        });
+        let n = match &counts.sequence {
+            Some((seq, ..)) => seq[i],
+            None => 0,
+        };
+        films.push((rendered.film, n.to_string()));
+    }
+    for sheet in &sheets {
+        let images: Vec<(&Film, String)> = films.iter().map(|(f, l)| (f, l.clone())).collect();
+        write_sheet(sheet, &images, scene.render.exposure)?;
+    }
+
+    if let Some(path) = &cli.report {
+        let json = serde_json::to_vec_pretty(&report)
+            .map_err(|e| Error::Output { path: path.clone(), msg: format!("cannot encode report: {e}") })?;
+        write_atomically(path, &json)?;
+    }
+    Ok(())
+}
+
+/// One image: the photon pass this run needs (`global` and `caustic`
+/// photons emitted), then the render or the photon picture. Returns it with
+/// the maps and the seconds of the photon pass and the render.
+fn render_one(
+    cli: &Cli,
+    scene: &scene::Scene,
+    pool: &rayon::ThreadPool,
+    global: u64,
+    caustic: u64,
+    label: &str,
+) -> Result<(Rendered, PhotonMaps, (f64, f64))> {
     // The maps this run uses: the global map for any photon gather, the
-    // caustic map for final gathering; or the one to be drawn.
+    // caustic map too for final gathering; or the one to be drawn.
     let photon_gather = scene.render.integrator == IntegratorKind::Photon;
     let (global, caustic) = match cli.show_photons {
-        Some(ShownMap::Global) => (scene.photons.global, 0),
-        Some(ShownMap::Caustic) => (0, scene.photons.caustic),
-        None if photon_gather && scene.photons.gather == Gather::Direct => (scene.photons.global, 0),
-        None if photon_gather => (scene.photons.global, scene.photons.caustic),
+        Some(ShownMap::Global) => (global, 0),
+        Some(ShownMap::Caustic) => (0, caustic),
+        None if photon_gather && scene.photons.gather == Gather::Direct => (global, 0),
+        None if photon_gather => (global, caustic),
         None => (0, 0),
     };
-    if photon_gather && scene.photons.gather == Gather::Final && cli.show_photons.is_none() && !cli.quiet {
-        eprintln!("photon-render: note: final gathering is not implemented yet; rendering with the path tracer");
-    }
     let photon_start = Instant::now();
     let maps = if global + caustic > 0 {
-        let bar = progress_bar(global + caustic, "photons", cli.quiet);
-        let maps = pool.install(|| photon_pass(&scene, global, caustic, PhotonPassOptions::default(), &|n| bar.inc(n)));
+        let bar = progress_bar(global + caustic, &format!("photons {label}"), cli.quiet);
+        let maps = pool.install(|| photon_pass(scene, global, caustic, photon_options(scene), &|n| bar.inc(n)));
         bar.finish_and_clear();
         maps
     } else {
@@ -162,56 +289,23 @@ fn run(cli: &Cli) -> Result<()> {
     let rendered = match cli.show_photons {
         Some(which) => {
             let map = if which == ShownMap::Global { &maps.global } else { &maps.caustic };
-            let film = pool.install(|| show_photons(&scene, map))?;
+            let film = pool.install(|| show_photons(scene, map))?;
             Rendered { film, stats: RenderStats::default() }
         }
         None => {
-            let bar = progress_bar(tile_count(&scene), "rendering", cli.quiet);
-            let r = pool.install(|| render(&scene, &maps, &|n| bar.inc(n)))?;
+            let bar = progress_bar(tile_count(scene), &format!("rendering {label}"), cli.quiet);
+            let r = pool.install(|| render(scene, &maps, &|n| bar.inc(n)))?;
             bar.finish_and_clear();
             r
         }
     };
-    let render_seconds = render_start.elapsed().as_secs_f64();
+    Ok((rendered, maps, (photon_seconds, render_start.elapsed().as_secs_f64())))
+}
 
-    for out in &outputs {
-        rendered.film.write(out, scene.render.exposure)?;
-    }
-    if rendered.stats.dropped_samples > 0 && !cli.quiet {
-        eprintln!("photon-render: note: dropped {} NaN or infinite samples", rendered.stats.dropped_samples);
-    }
-
-    if let Some(path) = &cli.report {
-        let report = Report {
-            images: vec![ImageReport {
-                scene: cli.scene.display().to_string(),
-                integrator: scene.render.integrator.name().into(),
-                width: scene.render.width,
-                height: scene.render.height,
-                spp: scene.render.spp,
-                seed: scene.render.seed,
-                threads,
-                outputs: outputs.iter().map(|p| p.display().to_string()).collect(),
-                seconds: Seconds {
-                    load: load_seconds,
-                    photon_pass: photon_seconds,
-                    render: render_seconds,
-                    total: start.elapsed().as_secs_f64(),
-                },
-                rays: Rays { camera: rendered.stats.rays.camera, total: rendered.stats.rays.total },
-                dropped_samples: rendered.stats.dropped_samples,
-                photons: ReportMaps {
-                    global: map_report(&maps.global),
-                    caustic: map_report(&maps.caustic),
-                    volume: MapReport::default(),
-                },
-            }],
-        };
-        let json = serde_json::to_vec_pretty(&report)
-            .map_err(|e| Error::Output { path: path.clone(), msg: format!("cannot encode report: {e}") })?;
-        write_atomically(path, &json)?;
-    }
-    Ok(())
+/// Precompute irradiance when final gathering will use it.
+fn photon_options(scene: &scene::Scene) -> PhotonPassOptions {
+    let wanted = scene.photons.gather == Gather::Final && scene.photons.precompute_irradiance;
+    PhotonPassOptions { precompute_irradiance: wanted.then(|| estimate_params(scene)), ..PhotonPassOptions::default() }
 }
 
 fn map_report(map: &PhotonMap) -> MapReport {
@@ -226,14 +320,14 @@ fn check_report_path(path: &Path) -> Result<()> {
     check_writable(&path.with_extension("png"))
 }
 
-fn progress_bar(len: u64, what: &'static str, quiet: bool) -> ProgressBar {
+fn progress_bar(len: u64, what: &str, quiet: bool) -> ProgressBar {
     if quiet {
         return ProgressBar::hidden();
     }
     let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
-    if let Ok(style) = ProgressStyle::with_template("{msg:>10} [{bar:40}] {percent:>3}% {elapsed_precise} eta {eta}") {
+    if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:40}] {percent:>3}% {elapsed_precise} eta {eta}") {
         bar.set_style(style.progress_chars("=> "));
     }
-    bar.set_message(what);
+    bar.set_message(what.trim().to_string());
     bar
 }

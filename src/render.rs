@@ -7,12 +7,12 @@
 use crate::color::Rgb;
 use crate::error::Result;
 use crate::film::Film;
-use crate::integrator::photon::{Scratch, radiance_direct};
+use crate::integrator::photon::{self, Scratch};
 use crate::integrator::{RayCount, path};
 use crate::math::Vec2;
 use crate::photon::PhotonMaps;
 use crate::sampling::{Pass, Rng};
-use crate::scene::{Gather, IntegratorKind, Scene};
+use crate::scene::{IntegratorKind, Scene};
 use rayon::prelude::*;
 
 /// Tile edge in pixels.
@@ -98,11 +98,9 @@ fn render_pixel(
         let film = Vec2::new(x as f32 + rng.f32(), y as f32 + rng.f32());
         let ray = scene.camera.ray(film, rng.vec2());
         stats.rays.camera += 1;
-        let l = match (scene.render.integrator, scene.photons.gather) {
-            (IntegratorKind::Photon, Gather::Direct) => {
-                radiance_direct(scene, maps, ray, &mut rng, &mut stats.rays, scratch)
-            }
-            _ => path::radiance(scene, ray, &mut rng, &mut stats.rays),
+        let l = match scene.render.integrator {
+            IntegratorKind::Photon => photon::radiance(scene, maps, ray, &mut rng, &mut stats.rays, scratch),
+            IntegratorKind::Path => path::radiance(scene, ray, &mut rng, &mut stats.rays),
         };
         if l.is_finite() {
             sum += l.as_dvec3();

@@ -314,7 +314,7 @@ fn projection_maps_keep_the_caustic_flux() {
     let s = photon_render::scene::load(&common::shared().join("scenes/cornell-caustics.toml"), &Default::default())
         .unwrap();
     let flux = |projection_maps: bool, n: u64| {
-        let m = maps(&s, 0, n, PhotonPassOptions { projection_maps });
+        let m = maps(&s, 0, n, PhotonPassOptions { projection_maps, ..PhotonPassOptions::default() });
         let per: Vec<f64> = m.caustic.photons().iter().map(|p| f64::from(luminance(p.flux()))).collect();
         (per.iter().sum::<f64>(), per.len(), m.caustic.photons().len())
     };

@@ -1,20 +1,34 @@
-//! The photon-map gather pass.
+//! The photon-map gather pass. Camera rays follow mirrors and glass (delta
+//! lobes) by recursion, seeing emitters and the background with full
+//! weight (paths L S* E), up to the first non-delta hit x. There:
 //!
-//! `gather = "direct"`: camera rays follow mirrors and glass (delta lobes)
-//! by recursion; at the first non-specular hit x the global map's radiance
-//! estimate gives all reflected light, L_r(x, w) = sum f dPhi / (c pi r^2),
-//! plus whatever x emits. Path classes: L D E and L (S|D)* D S* E through the
-//! estimate, L S* E by following the speculars to an emitter or the
-//! background. Nothing is counted twice, since the only estimate is at the
-//! path's first diffuse vertex.
+//! `gather = "direct"`: the global map's radiance estimate gives all light
+//! reflected at x, L_r(x, w) = sum f dPhi / (c pi r^2). Paths L (S|D)* D S* E.
+//!
+//! `gather = "final"` (the default) splits the light arriving at x by the
+//! vertex before x, so that each path is counted once:
+//! - L x (direct): one shadow ray toward a light chosen by power, weighted
+//!   by the power heuristic against BSDF sampling; the BSDF-sampled half is
+//!   the final-gather rays that hit an emitter or the background straight
+//!   away, with the complementary weight.
+//! - L S+ x (caustics): the caustic map's radiance estimate at x.
+//! - L ... y S* x, y the last non-delta vertex (indirect): final gathering.
+//!   `final_gather_rays` rays drawn from the BSDF at x follow delta surfaces
+//!   to their first non-delta hit y, whose reflected radiance toward x comes
+//!   from the global map (all light at y), or from the irradiance
+//!   precomputed at the global photons when y is Lambertian. What y emits is
+//!   not added: seen straight from x it is direct light, seen through delta
+//!   surfaces it is a caustic, and both are counted above.
 
-use super::RayCount;
+use super::{RayCount, direct_light, emission_weight};
 use crate::color::Rgb;
+use crate::material::Material;
 use crate::material::Transport;
 use crate::math::Ray;
+use crate::math::Vec3;
 use crate::photon::{EstimateParams, Neighbor, PhotonMaps};
 use crate::sampling::Rng;
-use crate::scene::{Scene, spawn};
+use crate::scene::{Gather, Hit, Scene, spawn};
 
 /// Reusable per-thread buffers of the gather pass.
 #[derive(Debug, Default)]
@@ -29,8 +43,8 @@ pub fn estimate_params(scene: &Scene) -> EstimateParams {
     EstimateParams { k: p.k as usize, max_radius: p.max_radius, filter: p.filter, disc: true }
 }
 
-/// Radiance along camera ray `ray` by the global map at the first diffuse hit.
-pub fn radiance_direct(
+/// Radiance along camera ray `ray` by the scene's gather mode.
+pub fn radiance(
     scene: &Scene,
     maps: &PhotonMaps,
     mut ray: Ray,
@@ -51,10 +65,15 @@ pub fn radiance_direct(
         let wo = -ray.dir;
         if !mat.is_delta() {
             let n = hit.shading.ng * hit.shading.ng.dot(wo).signum();
-            let est = maps
-                .global
-                .estimate(hit.p, n, &params, &mut scratch.neighbors, |ph| mat.eval(&hit.shading, wo, ph.from_dir()));
-            return l + beta * est;
+            let at_x = match scene.photons.gather {
+                Gather::Direct => reflected(&maps.global, &hit, n, wo, mat, &params, scratch),
+                Gather::Final => {
+                    direct_light(scene, &hit, wo, mat, rng, rays)
+                        + reflected(&maps.caustic, &hit, n, wo, mat, &params, scratch)
+                        + final_gather(scene, maps, &hit, wo, mat, rng, rays, scratch)
+                }
+            };
+            return l + beta * at_x;
         }
         if depth == scene.render.max_depth {
             break;
@@ -65,4 +84,90 @@ pub fn radiance_direct(
         ray = spawn(&hit, s.wi);
     }
     l
+}
+
+/// Radiance reflected at `hit` toward `wo` by the estimate of `map`.
+fn reflected(
+    map: &crate::photon::PhotonMap,
+    hit: &Hit,
+    n: Vec3,
+    wo: Vec3,
+    mat: &Material,
+    params: &EstimateParams,
+    scratch: &mut Scratch,
+) -> Rgb {
+    map.estimate(hit.p, n, params, &mut scratch.neighbors, |ph| mat.eval(&hit.shading, wo, ph.from_dir()))
+}
+
+/// Indirect light at `hit` by final gathering, plus the BSDF-sampled half
+/// of direct light (see the module doc).
+#[allow(clippy::too_many_arguments)]
+fn final_gather(
+    scene: &Scene,
+    maps: &PhotonMaps,
+    hit: &Hit,
+    wo: Vec3,
+    mat: &Material,
+    rng: &mut Rng,
+    rays: &mut RayCount,
+    scratch: &mut Scratch,
+) -> Rgb {
+    let params = estimate_params(scene);
+    let n_rays = scene.photons.final_gather_rays;
+    let max_d2 = params.max_radius * params.max_radius;
+    let mut sum = Rgb::ZERO;
+    for _ in 0..n_rays {
+        let (u, u_lobe) = (rng.vec2(), rng.f32());
+        let Some(s) = mat.sample(&hit.shading, wo, u, u_lobe, Transport::Radiance) else { continue };
+        let mut ray = spawn(hit, s.wi);
+        let mut beta = s.weight;
+        // Delta surfaces crossed after x (then emission seen is a caustic).
+        for crossed in 0..=scene.render.max_depth {
+            rays.total += 1;
+            let Some(y) = scene.intersect(&ray) else {
+                if crossed == 0
+                    && !s.delta
+                    && let Some(bg) = scene.background_light
+                {
+                    let w = emission_weight(scene, bg, hit.p, s.pdf, Vec3::ZERO, Vec3::ZERO);
+                    sum += beta * scene.background * w;
+                }
+                break;
+            };
+            if crossed == 0
+                && !s.delta
+                && let Some(light) = scene.shapes[y.shape as usize].light
+            {
+                let le = scene.emitted(&y);
+                if le != Rgb::ZERO {
+                    sum += beta * le * emission_weight(scene, light, hit.p, s.pdf, y.p, y.shading.ng);
+                }
+            }
+            let ymat = scene.material(&y);
+            let wy = -ray.dir;
+            if !ymat.is_delta() {
+                let ny = y.shading.ng * y.shading.ng.dot(wy).signum();
+                let cached = match ymat.lambert_albedo() {
+                    Some(albedo) if !maps.irradiance.is_empty() => {
+                        maps.irradiance.lookup(y.p, ny, max_d2).map(|e| albedo * std::f32::consts::FRAC_1_PI * e)
+                    }
+                    _ => None,
+                };
+                let ly = match cached {
+                    Some(l) => l,
+                    None => reflected(&maps.global, &y, ny, wy, ymat, &params, scratch),
+                };
+                sum += beta * ly;
+                break;
+            }
+            if crossed == scene.render.max_depth {
+                break;
+            }
+            let (u, u_lobe) = (rng.vec2(), rng.f32());
+            let Some(sy) = ymat.sample(&y.shading, wy, u, u_lobe, Transport::Radiance) else { break };
+            beta *= sy.weight;
+            ray = spawn(&y, sy.wi);
+        }
+    }
+    sum / n_rays as f32
 }

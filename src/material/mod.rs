@@ -113,6 +113,16 @@ impl Material {
         }
     }
 
+    /// The albedo of a Lambertian material (whose reflected radiance is
+    /// albedo / pi times irradiance), else `None`.
+    #[must_use]
+    pub fn lambert_albedo(&self) -> Option<Rgb> {
+        match self {
+            Material::Diffuse(d) => Some(d.albedo),
+            _ => None,
+        }
+    }
+
     /// Whether every lobe is a delta, so light sampling cannot help.
     #[must_use]
     pub fn is_delta(&self) -> bool {

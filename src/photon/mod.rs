@@ -1,8 +1,10 @@
 //! Photon mapping: the compact photon record ([`record`]), the photon map
-//! with its kd-tree and radiance estimate ([`map`]), projection maps that
+//! with its kd-tree and radiance estimate ([`map`]), precomputed irradiance
+//! for final gathering ([`irradiance`]), projection maps that
 //! aim caustic photons at specular objects ([`projection`]), and the photon
 //! pass that fills the maps ([`trace`]).
 
+pub mod irradiance;
 pub mod map;
 pub mod projection;
 pub mod record;

@@ -17,7 +17,8 @@
 //!   (seed, m, i), and chunks are concatenated in order: the maps are
 //!   identical at any thread count.
 
-use super::map::PhotonMap;
+use super::irradiance::{IrradianceCache, IrradiancePoint};
+use super::map::{EstimateParams, PhotonMap};
 use super::projection::{ProjectionMap, Restricts, Target};
 use super::record::{CAUSTIC, Photon};
 use crate::color::{Rgb, luminance};
@@ -32,19 +33,26 @@ use rayon::prelude::*;
 /// Photons traced per parallel work item.
 const CHUNK: u64 = 4096;
 
-/// Switches of the photon pass (for tests and benches).
+/// Switches of the photon pass.
 #[derive(Debug, Clone, Copy)]
 pub struct PhotonPassOptions {
     /// Aim caustic photons with projection maps (otherwise emit them like
     /// global photons and keep only the L S+ D ones).
     pub projection_maps: bool,
+    /// Precompute irradiance at one in four global photons (with these
+    /// estimate parameters) for final gathering.
+    pub precompute_irradiance: Option<EstimateParams>,
 }
 
 impl Default for PhotonPassOptions {
     fn default() -> Self {
-        PhotonPassOptions { projection_maps: true }
+        PhotonPassOptions { projection_maps: true, precompute_irradiance: None }
     }
 }
+
+/// One photon in four also becomes an irradiance point (Christensen
+/// suggests every 4th to 8th).
+const IRRADIANCE_EVERY: f32 = 0.25;
 
 /// The maps of one scene.
 #[derive(Debug, Default)]
@@ -53,6 +61,9 @@ pub struct PhotonMaps {
     pub global: PhotonMap,
     /// L S+ D hits.
     pub caustic: PhotonMap,
+    /// Irradiance precomputed at one in four global photons (empty unless
+    /// requested).
+    pub irradiance: IrradianceCache,
     /// Wall-clock seconds of the whole pass (tracing and building).
     pub seconds: f64,
 }
@@ -74,11 +85,15 @@ pub fn photon_pass(
     progress: &(dyn Fn(u64) + Sync),
 ) -> PhotonMaps {
     let start = std::time::Instant::now();
-    let global_map =
-        PhotonMap::build(trace_many(scene, global, &Aim::everywhere(scene), MapKind::Global, progress), global);
+    let (photons, points) = trace_many(scene, global, &Aim::everywhere(scene), MapKind::Global, progress);
+    let global_map = PhotonMap::build(photons, global);
+    let irradiance = match options.precompute_irradiance {
+        Some(params) => IrradianceCache::build(&global_map, &points, &params),
+        None => IrradianceCache::default(),
+    };
     let aim = if options.projection_maps { Aim::at_specular(scene) } else { Aim::everywhere(scene) };
-    let caustic_map = PhotonMap::build(trace_many(scene, caustic, &aim, MapKind::Caustic, progress), caustic);
-    PhotonMaps { global: global_map, caustic: caustic_map, seconds: start.elapsed().as_secs_f64() }
+    let caustic_map = PhotonMap::build(trace_many(scene, caustic, &aim, MapKind::Caustic, progress).0, caustic);
+    PhotonMaps { global: global_map, caustic: caustic_map, irradiance, seconds: start.elapsed().as_secs_f64() }
 }
 
 /// How photons leave the lights: each light's choice probability and, for
@@ -166,15 +181,23 @@ fn specular_targets(scene: &Scene) -> Vec<Target> {
         .collect()
 }
 
-fn trace_many(scene: &Scene, n: u64, aim: &Aim, kind: MapKind, progress: &(dyn Fn(u64) + Sync)) -> Vec<Photon> {
+/// Trace `n` photons: the stored records and, for the global map, the
+/// irradiance points picked among them.
+fn trace_many(
+    scene: &Scene,
+    n: u64,
+    aim: &Aim,
+    kind: MapKind,
+    progress: &(dyn Fn(u64) + Sync),
+) -> (Vec<Photon>, Vec<IrradiancePoint>) {
     let pass = match kind {
         MapKind::Global => Pass::GlobalPhotons,
         MapKind::Caustic => Pass::CausticPhotons,
     };
-    let chunks: Vec<Vec<Photon>> = (0..n.div_ceil(CHUNK))
+    let chunks: Vec<Stored> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
         .map(|c| {
-            let mut out = Vec::new();
+            let mut out = Stored::default();
             let (lo, hi) = (c * CHUNK, ((c + 1) * CHUNK).min(n));
             for i in lo..hi {
                 let mut rng = Rng::new(scene.render.seed, pass, i, 0);
@@ -186,7 +209,16 @@ fn trace_many(scene: &Scene, n: u64, aim: &Aim, kind: MapKind, progress: &(dyn F
             out
         })
         .collect();
-    chunks.concat()
+    let photons = chunks.iter().flat_map(|c| c.photons.iter().copied()).collect();
+    let points = chunks.iter().flat_map(|c| c.points.iter().copied()).collect();
+    (photons, points)
+}
+
+/// What a chunk of photons left behind.
+#[derive(Default)]
+struct Stored {
+    photons: Vec<Photon>,
+    points: Vec<IrradiancePoint>,
 }
 
 /// Emit one of `n` photons: the emission and the photon's flux.
@@ -210,7 +242,7 @@ fn emit(scene: &Scene, aim: &Aim, n: u64, rng: &mut Rng) -> Option<(Emission, Rg
 }
 
 /// Follow one photon, storing it into `out` as `kind` requires.
-fn trace_photon(scene: &Scene, e: &Emission, mut power: Rgb, kind: MapKind, rng: &mut Rng, out: &mut Vec<Photon>) {
+fn trace_photon(scene: &Scene, e: &Emission, mut power: Rgb, kind: MapKind, rng: &mut Rng, out: &mut Stored) {
     let from_prim = e.surface.map_or(NO_PRIM, |(shape, index)| scene.accel().slot_of(shape, index));
     let mut ray = Ray { origin: e.origin, dir: e.dir, t_max: f32::INFINITY, from_prim };
     // Scattering events so far, and whether all were specular.
@@ -224,7 +256,11 @@ fn trace_photon(scene: &Scene, e: &Emission, mut power: Rgb, kind: MapKind, rng:
             let caustic = only_specular && bounces > 0;
             if kind == MapKind::Global || caustic {
                 let flags = (bounces.min(255) as u16) | if caustic { CAUSTIC } else { 0 };
-                out.push(Photon::new(hit.p, wo, power, [rng.f32(), rng.f32(), rng.f32()], flags));
+                out.photons.push(Photon::new(hit.p, wo, power, [rng.f32(), rng.f32(), rng.f32()], flags));
+                if kind == MapKind::Global && rng.f32() < IRRADIANCE_EVERY {
+                    let n = hit.shading.ng * hit.shading.ng.dot(wo).signum();
+                    out.points.push(IrradiancePoint { p: hit.p, n });
+                }
             }
             if kind == MapKind::Caustic {
                 return;

@@ -24,6 +24,10 @@ use toml::de::{DeTable, DeValue};
 /// Largest image the renderer agrees to allocate (pixels): 2^28, a 3 GiB film.
 pub const MAX_PIXELS: u64 = 1 << 28;
 
+/// Most photons one map may be emitted with: 2^28, whose stored photons
+/// (several per emitted one after bounces) stay within this machine's memory.
+pub const MAX_PHOTONS: u64 = 1 << 28;
+
 /// Command-line settings that replace the scene file's.
 #[derive(Debug, Clone, Default)]
 pub struct Overrides {
@@ -69,7 +73,12 @@ impl Ctx<'_> {
             && (*table == "render" || *table == "photons")
             && self.overridden.contains(key)
         {
-            return Error::Usage(format!("--{}: {msg}", key.replace('_', "-")));
+            let flag = match *key {
+                "global" => "global-photons".to_string(),
+                "caustic" => "caustic-photons".to_string(),
+                k => k.replace('_', "-"),
+            };
+            return Error::Usage(format!("--{flag}: {msg}"));
         }
         let at = self.doc.as_ref().and_then(|doc| locate(doc, path)).map(|o| Location::from_offset(self.text, o));
         let key = path_string(path);
@@ -416,6 +425,11 @@ fn photon_settings(ctx: &Ctx, p: &PhotonsDesc, bounds: (Vec3, Vec3)) -> Result<P
     let at = |key| [Key::Name("photons"), Key::Name(key)];
     if p.k == 0 {
         return Err(ctx.err(&at("k"), "must be at least 1"));
+    }
+    for (key, n) in [("global", p.global), ("caustic", p.caustic), ("volume", p.volume)] {
+        if n > MAX_PHOTONS {
+            return Err(ctx.err(&at(key), format!("{n} photons is more than the {MAX_PHOTONS} a map may hold")));
+        }
     }
     let max_radius = match p.max_radius {
         Some(r) => ctx.positive(&at("max_radius"), r)?,

@@ -8,7 +8,6 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use photon_render::error::{Error, Result};
 use photon_render::film::Film;
 use photon_render::film::{check_writable, write_atomically};
-use photon_render::integrator::photon::estimate_params;
 use photon_render::photon::{PhotonMap, PhotonMaps, PhotonPassOptions, photon_pass};
 use photon_render::render::{RenderStats, Rendered, render, show_photons, tile_count};
 use photon_render::report::{ImageReport, MapReport, PhotonMaps as ReportMaps, Rays, Report, Seconds};
@@ -277,7 +276,8 @@ fn render_one(
     let photon_start = Instant::now();
     let maps = if global + caustic > 0 {
         let bar = progress_bar(global + caustic, &format!("photons {label}"), cli.quiet);
-        let maps = pool.install(|| photon_pass(scene, global, caustic, photon_options(scene), &|n| bar.inc(n)));
+        let maps =
+            pool.install(|| photon_pass(scene, global, caustic, PhotonPassOptions::for_scene(scene), &|n| bar.inc(n)));
         bar.finish_and_clear();
         maps
     } else {
@@ -300,12 +300,6 @@ fn render_one(
         }
     };
     Ok((rendered, maps, (photon_seconds, render_start.elapsed().as_secs_f64())))
-}
-
-/// Precompute irradiance when final gathering will use it.
-fn photon_options(scene: &scene::Scene) -> PhotonPassOptions {
-    let wanted = scene.photons.gather == Gather::Final && scene.photons.precompute_irradiance;
-    PhotonPassOptions { precompute_irradiance: wanted.then(|| estimate_params(scene)), ..PhotonPassOptions::default() }
 }
 
 fn map_report(map: &PhotonMap) -> MapReport {

@@ -80,6 +80,14 @@ impl IrradianceCache {
     #[must_use]
     pub fn lookup(&self, p: Vec3, n: Vec3, max_d2: f32) -> Option<Rgb> {
         let tree = self.tree.as_ref()?;
+        // Usually the nearest point matches: one cheap nearest-one query.
+        let nearest = tree.query(&p.to_array()).nearest_one::<SquaredEuclidean<f32>>().execute();
+        if nearest.distance > max_d2 {
+            return None;
+        }
+        if self.normals[nearest.item as usize].dot(n) > NORMAL_MATCH {
+            return Some(self.values[nearest.item as usize]);
+        }
         let k = NonZero::new(CANDIDATES)?;
         let found = tree.query(&p.to_array()).nearest_n::<SquaredEuclidean<f32>>(k).within(max_d2).execute();
         // `found` is sorted by distance: the first match is the nearest.

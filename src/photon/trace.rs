@@ -26,7 +26,7 @@ use crate::light::Emission;
 use crate::material::Transport;
 use crate::math::{NO_PRIM, Ray};
 use crate::sampling::{Pass, Rng};
-use crate::scene::{Scene, spawn};
+use crate::scene::{Gather, Scene, spawn};
 use crate::shape::Geometry;
 use rayon::prelude::*;
 
@@ -47,6 +47,19 @@ pub struct PhotonPassOptions {
 impl Default for PhotonPassOptions {
     fn default() -> Self {
         PhotonPassOptions { projection_maps: true, precompute_irradiance: None }
+    }
+}
+
+impl PhotonPassOptions {
+    /// The options a render of `scene` needs: projection maps, and
+    /// precomputed irradiance when final gathering will use it.
+    #[must_use]
+    pub fn for_scene(scene: &Scene) -> Self {
+        let wanted = scene.photons.gather == Gather::Final && scene.photons.precompute_irradiance;
+        PhotonPassOptions {
+            precompute_irradiance: wanted.then(|| crate::integrator::photon::estimate_params(scene)),
+            ..PhotonPassOptions::default()
+        }
     }
 }
 

@@ -20,7 +20,13 @@ pub fn render(scene: &Scene, threads: usize) -> Film {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
         let maps = if scene.render.integrator == IntegratorKind::Photon {
-            photon_pass(scene, scene.photons.global, scene.photons.caustic, PhotonPassOptions::default(), &|_| {})
+            photon_pass(
+                scene,
+                scene.photons.global,
+                scene.photons.caustic,
+                PhotonPassOptions::for_scene(scene),
+                &|_| {},
+            )
         } else {
             PhotonMaps::default()
         };

@@ -160,8 +160,12 @@ fn unknown_and_unsupported_integrators() {
 
 #[test]
 fn unsupported_features_are_rejected_not_ignored() {
-    let s = replace("type = \"diffuse\"", "type = \"ward\"");
+    let s = replace("type = \"diffuse\"", "type = \"subsurface\"");
     rejects(&s, &[], &[], &["bad.toml:10:", "not supported yet"]);
+    let s = replace("type = \"diffuse\"", "type = \"measured\"\nfile = \"absent.binary\"");
+    rejects(&s, &[], &[], &["bad.toml:11:", "absent.binary"]);
+    let s = replace("type = \"diffuse\"", "type = \"cook-torrance\"\nroughness = -0.2");
+    rejects(&s, &[], &[], &["bad.toml:11:", "roughness"]);
     let s = replace("material = \"m\"", "material = \"m\"\ninterior = \"fog\"");
     rejects(&s, &[], &[], &["bad.toml:16:12", "not supported yet"]);
 }
@@ -243,4 +247,52 @@ fn report_lists_the_image() {
     for key in ["load", "render", "total"] {
         assert!(img["seconds"][key].as_f64().is_some(), "seconds.{key}");
     }
+}
+
+#[test]
+fn photon_sequences_write_numbered_images_and_a_sheet() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::root().join("scenes/caustic-sequence.toml");
+    let scene = scene.to_str().unwrap();
+    let r = run(
+        dir.path(),
+        &[
+            scene,
+            "--photons",
+            "200..1000",
+            "--width",
+            "24",
+            "--height",
+            "16",
+            "--spp",
+            "1",
+            "-o",
+            "cs.png",
+            "-o",
+            "cs.exr",
+            "--report",
+            "r.json",
+            "--quiet",
+        ],
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    for n in ["0000200", "0000400", "0000800", "0001000"] {
+        for ext in ["png", "exr"] {
+            assert!(dir.path().join(format!("cs-{n}.{ext}")).exists(), "cs-{n}.{ext}");
+        }
+    }
+    let sheet = image::open(dir.path().join("cs-sheet.png")).unwrap();
+    assert!(sheet.width() > 4 * 24 && sheet.height() > 16, "four images side by side with labels");
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("r.json")).unwrap()).unwrap();
+    let images = v["images"].as_array().unwrap();
+    assert_eq!(images.len(), 4);
+    assert_eq!(images[2]["photons"]["caustic"]["emitted"], 800);
+    assert_eq!(images[2]["photons"]["global"]["emitted"], 800);
+}
+
+#[test]
+fn bad_photon_counts() {
+    rejects(GOOD, &[], &["--photons", "10..5"], &["--photons"]);
+    rejects(GOOD, &[], &["--caustic-photons", "many"], &["--caustic-photons"]);
+    rejects(GOOD, &[], &["--photons", "1..8", "--global-photons", "1,2"], &["sequence"]);
 }

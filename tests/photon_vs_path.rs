@@ -1,7 +1,8 @@
 //! The two-pass photon-map renderer measured against the path tracer:
-//! cornell-box block by block, the caustic under cornell-caustics' glass
-//! sphere, precomputed irradiance against full final gathering, and
-//! bit-identical images at any thread count.
+//! cornell-box block by block, the same box with glossy (Cook-Torrance and
+//! Ward) spheres, the caustic under cornell-caustics' glass sphere,
+//! precomputed irradiance against full final gathering, and bit-identical
+//! images at any thread count.
 
 mod common;
 use common::{render, z_bound};
@@ -35,36 +36,88 @@ fn blocks(f: &Film) -> Vec<f64> {
     v
 }
 
-#[test]
-fn cornell_box_matches_the_path_tracer() {
-    let w = 64;
-    let photon = render(&shared_scene("cornell-box.toml", sized(w, 16, "photon", 0)), 2);
-    // Two independent path-traced references: their difference measures the
-    // path tracer's own block noise.
-    let path_a = render(&shared_scene("cornell-box.toml", sized(w, 512, "path", 1)), 2);
-    let path_b = render(&shared_scene("cornell-box.toml", sized(w, 512, "path", 2)), 2);
-    let (pm, a, b) = (blocks(&photon), blocks(&path_a), blocks(&path_b));
+/// Pooled relative noise of one image's 8 x 8 blocks, from two independent
+/// renders `a` and `b` (var(a - b) = 2 sigma^2), over the blocks `lit`.
+fn block_noise(a: &[f64], b: &[f64], reference: &[f64], lit: &[usize]) -> f64 {
+    (lit.iter().map(|&i| ((a[i] - b[i]) / reference[i]).powi(2)).sum::<f64>() / (2.0 * lit.len() as f64)).sqrt()
+}
+
+/// Mean and worst relative block error of the photon map (the mean of two
+/// independent renders) against the path tracer (likewise), over the
+/// blocks that see a lit scene, and the bound a block may reach: both
+/// means' own noise (measured from each pair's difference, Bonferroni over
+/// the blocks) plus a bias budget of `bias`.
+fn block_errors(photon: [&Film; 2], path: [&Film; 2], bias: f64) -> (f64, f64, f64) {
+    let (pa, pb) = (blocks(photon[0]), blocks(photon[1]));
+    let (a, b) = (blocks(path[0]), blocks(path[1]));
     let reference: Vec<f64> = a.iter().zip(&b).map(|(x, y)| 0.5 * (x + y)).collect();
-    // Relative noise of one 512-spp block, pooled over the blocks that see
-    // the room (not the black opening): var(a - b) = 2 sigma^2.
+    let pm: Vec<f64> = pa.iter().zip(&pb).map(|(x, y)| 0.5 * (x + y)).collect();
+    // Blocks that see the room, not the black opening.
     let lit: Vec<usize> = (0..reference.len()).filter(|&i| reference[i] > 0.02).collect();
-    let sigma =
-        (lit.iter().map(|&i| ((a[i] - b[i]) / reference[i]).powi(2)).sum::<f64>() / (2.0 * lit.len() as f64)).sqrt();
-    // The reference (mean of two) has sigma / sqrt 2.
-    let ref_sigma = sigma / 2f64.sqrt();
+    let (path_sigma, photon_sigma) = (block_noise(&a, &b, &reference, &lit), block_noise(&pa, &pb, &reference, &lit));
+    // Each mean of two has sigma / sqrt 2; the difference of the means adds
+    // their variances.
+    let diff_sigma = ((path_sigma.powi(2) + photon_sigma.powi(2)) / 2.0).sqrt();
     let rel: Vec<f64> = lit.iter().map(|&i| pm[i] / reference[i] - 1.0).collect();
     let mean_abs = rel.iter().map(|r| r.abs()).sum::<f64>() / rel.len() as f64;
     let worst = rel.iter().fold(0.0f64, |m, r| m.max(r.abs()));
+    let bound = z_bound(lit.len()) * diff_sigma + bias;
     eprintln!(
-        "cornell-box: {} lit blocks, path block noise {sigma:.4}, photon mean |error| {mean_abs:.4}, worst {worst:.4}",
+        "{} lit blocks, block noise: path {path_sigma:.4}, photon {photon_sigma:.4}; \
+         photon mean |error| {mean_abs:.4}, worst {worst:.4}, bound {bound:.4}",
         lit.len()
     );
+    (mean_abs, worst, bound)
+}
+
+#[test]
+fn cornell_box_matches_the_path_tracer() {
+    let w = 64;
+    // Two independent renders of each: their difference measures the noise.
+    let photon_a = render(&shared_scene("cornell-box.toml", sized(w, 16, "photon", 0)), 2);
+    let photon_b = render(&shared_scene("cornell-box.toml", sized(w, 16, "photon", 3)), 2);
+    let path_a = render(&shared_scene("cornell-box.toml", sized(w, 512, "path", 1)), 2);
+    let path_b = render(&shared_scene("cornell-box.toml", sized(w, 512, "path", 2)), 2);
+    // Bias budget: the 2 % average, tripled for the blocks at the room's
+    // corners, where the gather disc overhangs.
+    let (mean_abs, worst, bound) = block_errors([&photon_a, &photon_b], [&path_a, &path_b], 0.06);
     // The issue's bound: 2 % on average over blocks.
     assert!(mean_abs < 0.02, "mean block error {mean_abs}");
-    // No block beyond the reference's noise (Bonferroni over the blocks)
-    // plus the photon map's bias budget: the 2 % average, tripled for the
-    // blocks at the room's corners, where the gather disc overhangs.
-    let bound = z_bound(lit.len()) * ref_sigma + 0.06;
+    assert!(worst < bound, "worst block {worst} vs bound {bound}");
+}
+
+/// cornell-caustics with its spheres made glossy: a rough Cook-Torrance
+/// sphere (estimated from the maps with its full BRDF) and a sharp
+/// anisotropic Ward sphere (traced, with shadow rays).
+fn glossy_cornell(integrator: &str, spp: u32, seed: u64) -> Scene {
+    let text = std::fs::read_to_string(common::shared().join("scenes/cornell-caustics.toml")).unwrap();
+    let text = text
+        .replace(
+            "type = \"mirror\"\nreflectance = [1, 1, 1]",
+            "type = \"cook-torrance\"\nalbedo = [0.2, 0.25, 0.6]\nspecular = [1, 1, 1]\nroughness = 0.3",
+        )
+        .replace(
+            "type = \"dielectric\"\nior = 1.5",
+            "type = \"ward\"\nalbedo = [0.5, 0.35, 0.1]\nspecular = [0.4, 0.4, 0.4]\nalpha_x = 0.04\nalpha_y = 0.08\ntangent = [0, 1, 0]",
+        )
+        .replace("integrator = \"photon\"", &format!("integrator = \"{integrator}\""))
+        .replace("spp = 16", &format!("spp = {spp}\nseed = {seed}"))
+        .replace("width = 256", "width = 64")
+        .replace("height = 256", "height = 64");
+    assert!(text.contains("cook-torrance") && text.contains("ward"));
+    common::scene(&text)
+}
+
+#[test]
+fn glossy_cornell_box_matches_the_path_tracer() {
+    let photon_a = render(&glossy_cornell("photon", 16, 0), 2);
+    let photon_b = render(&glossy_cornell("photon", 16, 3), 2);
+    let path_a = render(&glossy_cornell("path", 512, 1), 2);
+    let path_b = render(&glossy_cornell("path", 512, 2), 2);
+    // The same bias budget as the plain box.
+    let (mean_abs, worst, bound) = block_errors([&photon_a, &photon_b], [&path_a, &path_b], 0.06);
+    // The issue's bound: 3 % on average over blocks.
+    assert!(mean_abs < 0.03, "mean block error {mean_abs}");
     assert!(worst < bound, "worst block {worst} vs bound {bound}");
 }
 

@@ -54,6 +54,26 @@ pub fn direct_light(scene: &Scene, hit: &Hit, wo: Vec3, mat: &Material, rng: &mu
     f * ls.li * (ls.wi.dot(hit.shading.n).abs() * weight / pdf)
 }
 
+/// Emission a BSDF-sampled ray finds: what `hit` emits toward the ray, or
+/// the background when the ray missed (`hit` is `None`), weighted against
+/// the shadow ray of the vertex the ray left. `prev` is that vertex's
+/// position and BSDF pdf; `None` after the camera or a delta lobe, whose
+/// rays no shadow ray competes with (full weight).
+#[must_use]
+pub fn emission_found(scene: &Scene, hit: Option<&Hit>, prev: Option<(Vec3, f32)>) -> Rgb {
+    let (le, light, p, n) = match hit {
+        None => (scene.background, scene.background_light, Vec3::ZERO, Vec3::ZERO),
+        Some(h) => (scene.emitted(h), scene.shapes[h.shape as usize].light, h.p, h.shading.ng),
+    };
+    if le == Rgb::ZERO {
+        return Rgb::ZERO;
+    }
+    match (prev, light) {
+        (Some((x, pdf)), Some(li)) => le * emission_weight(scene, li, x, pdf, p, n),
+        _ => le,
+    }
+}
+
 /// The MIS weight of emission found by BSDF sampling from `from` (with
 /// solid-angle density `bsdf_pdf`) on light `light`, at point `p` with
 /// normal `n` (ignored for the background).

@@ -9,7 +9,7 @@
 //! three bounces, Russian roulette by throughput. `max_depth` counts
 //! scattering events: a path with d events contributes for d <= max_depth.
 
-use super::{RayCount, direct_light, emission_weight};
+use super::{RayCount, direct_light, emission_found};
 use crate::color::Rgb;
 use crate::material::Transport;
 use crate::math::{Ray, Vec3};
@@ -31,22 +31,9 @@ pub fn radiance(scene: &Scene, mut ray: Ray, rng: &mut Rng, rays: &mut RayCount)
     let mut depth = 0;
     loop {
         rays.total += 1;
-        let Some(hit) = scene.intersect(&ray) else {
-            if let Some(bg) = scene.background_light {
-                let w = prev.map_or(1.0, |(x, pdf)| emission_weight(scene, bg, x, pdf, Vec3::ZERO, Vec3::ZERO));
-                l += beta * scene.background * w;
-            }
-            break;
-        };
-        let le = scene.emitted(&hit);
-        if le != Rgb::ZERO {
-            let light = scene.shapes[hit.shape as usize].light;
-            let w = match (prev, light) {
-                (Some((x, pdf)), Some(li)) => emission_weight(scene, li, x, pdf, hit.p, hit.shading.ng),
-                _ => 1.0,
-            };
-            l += beta * le * w;
-        }
+        let found = scene.intersect(&ray);
+        l += beta * emission_found(scene, found.as_ref(), prev);
+        let Some(hit) = found else { break };
         if depth == scene.render.max_depth {
             break;
         }

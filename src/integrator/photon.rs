@@ -1,6 +1,15 @@
-//! The photon-map gather pass. Camera rays follow mirrors and glass (delta
-//! lobes) by recursion, seeing emitters and the background with full
-//! weight (paths L S* E), up to the first non-delta hit x. There:
+//! The photon-map gather pass. Camera rays follow specular surfaces by
+//! recursion up to the first non-specular hit x. "Specular" (S below) means
+//! a delta lobe (mirror, glass) or a sharp glossy lobe (see
+//! [`crate::material::SHARP_ROUGHNESS`]): a highlight that narrow would be
+//! blurred by the photon maps' gather disc, so it is ray traced, exactly as
+//! the photon pass treats it as specular (no photon stored there, and
+//! photons leaving it are caustic photons). Through delta lobes emitters and
+//! the background are seen with full weight; at a sharp glossy vertex, in
+//! "final" mode, a shadow ray samples direct light and the BSDF-sampled
+//! continuation sees emission with the complementary MIS weight (paths
+//! L S* E). At x (Lambertian, or glossy rough enough for the maps' full-BRDF
+//! estimates):
 //!
 //! `gather = "direct"`: the global map's radiance estimate gives all light
 //! reflected at x, L_r(x, w) = sum f dPhi / (c pi r^2). Paths L (S|D)* D S* E.
@@ -20,7 +29,7 @@
 //!   not added: seen straight from x it is direct light, seen through delta
 //!   surfaces it is a caustic, and both are counted above.
 
-use super::{RayCount, direct_light, emission_weight};
+use super::{RayCount, direct_light, emission_found};
 use crate::color::Rgb;
 use crate::material::Material;
 use crate::material::Transport;
@@ -53,27 +62,35 @@ pub fn radiance(
     scratch: &mut Scratch,
 ) -> Rgb {
     let params = estimate_params(scene);
+    let final_gather_on = scene.photons.gather == Gather::Final;
     let mut l = Rgb::ZERO;
     let mut beta = Rgb::ONE;
+    // The last sharp glossy vertex and its BSDF pdf, when its direct light
+    // was sampled (see `emission_found`); `None` after the camera or a delta.
+    let mut prev: Option<(Vec3, f32)> = None;
     for depth in 0..=scene.render.max_depth {
         rays.total += 1;
-        let Some(hit) = scene.intersect(&ray) else {
-            return l + beta * scene.background;
-        };
-        l += beta * scene.emitted(&hit);
+        let found = scene.intersect(&ray);
+        l += beta * emission_found(scene, found.as_ref(), prev);
+        let Some(hit) = found else { return l };
         let mat = scene.material(&hit);
         let wo = -ray.dir;
-        if !mat.is_delta() {
+        if !mat.is_specular() {
             let n = hit.shading.ng * hit.shading.ng.dot(wo).signum();
-            let at_x = match scene.photons.gather {
-                Gather::Direct => reflected(&maps.global, &hit, n, wo, mat, &params, scratch),
-                Gather::Final => {
-                    direct_light(scene, &hit, wo, mat, rng, rays)
-                        + reflected(&maps.caustic, &hit, n, wo, mat, &params, scratch)
-                        + final_gather(scene, maps, &hit, wo, mat, rng, rays, scratch)
-                }
+            let at_x = if final_gather_on {
+                direct_light(scene, &hit, wo, mat, rng, rays)
+                    + reflected(&maps.caustic, &hit, n, wo, mat, &params, scratch)
+                    + final_gather(scene, maps, &hit, wo, mat, rng, rays, scratch)
+            } else {
+                reflected(&maps.global, &hit, n, wo, mat, &params, scratch)
             };
             return l + beta * at_x;
+        }
+        // A sharp glossy vertex: direct light by a shadow ray (in "direct"
+        // mode the maps' own rule holds: light only by BSDF sampling).
+        let sample_lights = final_gather_on && !mat.is_delta();
+        if sample_lights {
+            l += beta * direct_light(scene, &hit, wo, mat, rng, rays);
         }
         if depth == scene.render.max_depth {
             break;
@@ -81,6 +98,7 @@ pub fn radiance(
         let (u, u_lobe) = (rng.vec2(), rng.f32());
         let Some(s) = mat.sample(&hit.shading, wo, u, u_lobe, Transport::Radiance) else { break };
         beta *= s.weight;
+        prev = (sample_lights && !s.delta).then_some((hit.p, s.pdf));
         ray = spawn(&hit, s.wi);
     }
     l
@@ -124,28 +142,14 @@ fn final_gather(
         // Delta surfaces crossed after x (then emission seen is a caustic).
         for crossed in 0..=scene.render.max_depth {
             rays.total += 1;
-            let Some(y) = scene.intersect(&ray) else {
-                if crossed == 0
-                    && !s.delta
-                    && let Some(bg) = scene.background_light
-                {
-                    let w = emission_weight(scene, bg, hit.p, s.pdf, Vec3::ZERO, Vec3::ZERO);
-                    sum += beta * scene.background * w;
-                }
-                break;
-            };
-            if crossed == 0
-                && !s.delta
-                && let Some(light) = scene.shapes[y.shape as usize].light
-            {
-                let le = scene.emitted(&y);
-                if le != Rgb::ZERO {
-                    sum += beta * le * emission_weight(scene, light, hit.p, s.pdf, y.p, y.shading.ng);
-                }
+            let found = scene.intersect(&ray);
+            if crossed == 0 && !s.delta {
+                sum += beta * emission_found(scene, found.as_ref(), Some((hit.p, s.pdf)));
             }
+            let Some(y) = found else { break };
             let ymat = scene.material(&y);
             let wy = -ray.dir;
-            if !ymat.is_delta() {
+            if !ymat.is_specular() {
                 let ny = y.shading.ng * y.shading.ng.dot(wy).signum();
                 let cached = match ymat.lambert_albedo() {
                     Some(albedo) if !maps.irradiance.is_empty() => {

@@ -175,13 +175,13 @@ impl Aim {
     }
 }
 
-/// Bounding spheres of every specular (delta) shape.
+/// Bounding spheres of every specular shape (delta or sharp glossy).
 fn specular_targets(scene: &Scene) -> Vec<Target> {
     scene
         .shapes
         .iter()
         .zip(&scene.geometry)
-        .filter(|(s, _)| scene.materials[s.material as usize].is_delta())
+        .filter(|(s, _)| scene.materials[s.material as usize].is_specular())
         .map(|(_, g)| match g {
             Geometry::Sphere(s) => (s.center, s.radius),
             Geometry::Quad(q) => (q.origin + 0.5 * (q.u + q.v), 0.5 * (q.u + q.v).length().max((q.u - q.v).length())),
@@ -265,7 +265,7 @@ fn trace_photon(scene: &Scene, e: &Emission, mut power: Rgb, kind: MapKind, rng:
         let Some(hit) = scene.intersect(&ray) else { return };
         let mat = scene.material(&hit);
         let wo = -ray.dir;
-        if !mat.is_delta() {
+        if !mat.is_specular() {
             let caustic = only_specular && bounces > 0;
             if kind == MapKind::Global || caustic {
                 let flags = (bounces.min(255) as u16) | if caustic { CAUSTIC } else { 0 };

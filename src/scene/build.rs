@@ -14,7 +14,8 @@ use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::error::{Error, Location, Result};
 use crate::light::{Light, LightContext};
-use crate::material::{Dielectric, Diffuse, Material, Mirror};
+use crate::material::microfacet::Beckmann;
+use crate::material::{CookTorrance, Dielectric, Diffuse, Material, Measured, Mirror, Ward};
 use crate::math::{Mat3, Mat4, Vec3};
 use crate::shape::{Geometry, Mesh, Quad, Sphere};
 use std::collections::{BTreeMap, BTreeSet};
@@ -92,6 +93,17 @@ impl Ctx<'_> {
 
     fn positive(&self, path: &[Key], v: f32) -> Result<f32> {
         if self.finite(path, v)? > 0.0 { Ok(v) } else { Err(self.err(path, format!("must be positive, not {v}"))) }
+    }
+
+    /// A microfacet roughness: positive and at most 1 (rougher lobes leave
+    /// the models' range of validity; 1e-3 keeps them off a delta).
+    fn roughness(&self, path: &[Key], v: f32) -> Result<f32> {
+        let v = self.finite(path, v)?;
+        if (1e-3..=1.0).contains(&v) {
+            Ok(v)
+        } else {
+            Err(self.err(path, format!("a roughness must lie in [0.001, 1], not {v}")))
+        }
     }
 
     fn vec3(&self, path: &[Key], v: V3) -> Result<Vec3> {
@@ -271,7 +283,7 @@ fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Scene> {
         return Err(ctx.err(&[Key::Name("media"), Key::Name(name)], "participating media are not supported yet"));
     }
     let materials_by_name = materials(ctx, &desc.materials)?;
-    let materials = material_list(ctx, &desc.materials)?;
+    let materials = material_list(ctx, &desc.materials, dir)?;
     if desc.shapes.is_empty() {
         return Err(ctx.err(&[], "the scene has no [[shapes]]: at least one is required"));
     }
@@ -467,7 +479,7 @@ fn materials(ctx: &Ctx, descs: &BTreeMap<String, MaterialDesc>) -> Result<BTreeM
 }
 
 /// The materials, in the order of [`materials`]' indices.
-fn material_list(ctx: &Ctx, descs: &BTreeMap<String, MaterialDesc>) -> Result<Vec<Material>> {
+fn material_list(ctx: &Ctx, descs: &BTreeMap<String, MaterialDesc>, dir: &Path) -> Result<Vec<Material>> {
     descs
         .iter()
         .map(|(name, d)| {
@@ -483,17 +495,31 @@ fn material_list(ctx: &Ctx, descs: &BTreeMap<String, MaterialDesc>) -> Result<Ve
                     ior: ctx.positive(&at("ior"), *ior)?,
                     tint: ctx.reflectance(&at("tint"), *tint)?,
                 }),
-                MaterialDesc::CookTorrance { .. }
-                | MaterialDesc::Ward { .. }
-                | MaterialDesc::Measured { .. }
-                | MaterialDesc::Subsurface { .. } => {
-                    let kind = match d {
-                        MaterialDesc::CookTorrance { .. } => "cook-torrance",
-                        MaterialDesc::Ward { .. } => "ward",
-                        MaterialDesc::Measured { .. } => "measured",
-                        _ => "subsurface",
-                    };
-                    return Err(ctx.err(&at("type"), format!("material type \"{kind}\" is not supported yet")));
+                MaterialDesc::CookTorrance { albedo, specular, roughness, ior } => {
+                    Material::CookTorrance(CookTorrance {
+                        albedo: ctx.reflectance(&at("albedo"), *albedo)?,
+                        specular: ctx.reflectance(&at("specular"), *specular)?,
+                        dist: Beckmann { m: ctx.roughness(&at("roughness"), *roughness)? },
+                        ior: ctx.positive(&at("ior"), *ior)?,
+                    })
+                }
+                MaterialDesc::Ward { albedo, specular, alpha_x, alpha_y, tangent } => Material::Ward(Ward {
+                    albedo: ctx.reflectance(&at("albedo"), *albedo)?,
+                    specular: ctx.reflectance(&at("specular"), *specular)?,
+                    alpha_x: ctx.roughness(&at("alpha_x"), *alpha_x)?,
+                    alpha_y: ctx.roughness(&at("alpha_y"), *alpha_y)?,
+                    tangent: ctx.direction(&at("tangent"), *tangent)?,
+                }),
+                MaterialDesc::Measured { file } => {
+                    let path = dir.join(file);
+                    let bytes = std::fs::read(&path)
+                        .map_err(|e| ctx.err(&at("file"), format!("{}: cannot read ({e})", path.display())))?;
+                    let m = Measured::from_bytes(&bytes)
+                        .map_err(|msg| ctx.err(&at("file"), format!("{}: {msg}", path.display())))?;
+                    Material::Measured(Box::new(m))
+                }
+                MaterialDesc::Subsurface { .. } => {
+                    return Err(ctx.err(&at("type"), "material type \"subsurface\" is not supported yet"));
                 }
             })
         })

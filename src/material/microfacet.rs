@@ -1,0 +1,93 @@
+//! Microfacet pieces shared by the glossy models: the normalised Beckmann
+//! distribution of half-vectors (roughness m = RMS slope), its importance
+//! sampling, and Cook and Torrance's geometric attenuation.
+
+use crate::math::{Vec2, Vec3};
+use std::f32::consts::PI;
+
+/// Beckmann's distribution, normalised so that the integral of D(h) cos
+/// theta_h over the hemisphere is 1.
+#[derive(Debug, Clone, Copy)]
+pub struct Beckmann {
+    /// RMS slope of the microfacets.
+    pub m: f32,
+}
+
+impl Beckmann {
+    /// D(h) for a half-vector at cos theta_h from the normal.
+    #[must_use]
+    pub fn d(&self, cos_h: f32) -> f32 {
+        if cos_h <= 0.0 {
+            return 0.0;
+        }
+        let c2 = cos_h * cos_h;
+        let tan2 = (1.0 - c2) / c2;
+        let m2 = self.m * self.m;
+        (-tan2 / m2).exp() / (PI * m2 * c2 * c2)
+    }
+
+    /// A half-vector (local, z = normal) with density D(h) cos theta_h.
+    #[must_use]
+    pub fn sample_h(&self, u: Vec2) -> Vec3 {
+        let tan2 = -self.m * self.m * (1.0 - u.x).max(1e-12).ln();
+        let cos = 1.0 / (1.0 + tan2).sqrt();
+        let sin = (1.0 - cos * cos).max(0.0).sqrt();
+        let phi = 2.0 * PI * u.y;
+        Vec3::new(sin * phi.cos(), sin * phi.sin(), cos)
+    }
+
+    /// Density of [`Self::sample_h`] (solid angle of h).
+    #[must_use]
+    pub fn pdf_h(&self, cos_h: f32) -> f32 {
+        self.d(cos_h) * cos_h.max(0.0)
+    }
+}
+
+/// Cook and Torrance's geometric attenuation (shadowing and masking by
+/// V-grooves): min(1, 2 (n.h)(n.v) / (v.h), 2 (n.h)(n.l) / (v.h)).
+#[must_use]
+pub fn cook_torrance_g(n_h: f32, n_v: f32, n_l: f32, v_h: f32) -> f32 {
+    if v_h <= 0.0 {
+        return 0.0;
+    }
+    (2.0 * n_h * n_v / v_h).min(2.0 * n_h * n_l / v_h).clamp(0.0, 1.0)
+}
+
+/// The density of a reflected direction when its half-vector was drawn
+/// with density `pdf_h`: pdf_h / (4 |wo . h|).
+#[must_use]
+pub fn reflected_pdf(pdf_h: f32, wo_dot_h: f32) -> f32 {
+    if wo_dot_h.abs() < 1e-12 { 0.0 } else { pdf_h / (4.0 * wo_dot_h.abs()) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn beckmann_is_normalised() {
+        // Midpoint rule over theta in [0, pi/2): 2 pi int D cos sin dtheta = 1.
+        for m in [0.05f32, 0.1, 0.2, 0.5, 1.0] {
+            let d = Beckmann { m };
+            let n = 200_000;
+            let integral: f64 = (0..n)
+                .map(|i| {
+                    let t = (f64::from(i) + 0.5) / f64::from(n) * std::f64::consts::FRAC_PI_2;
+                    f64::from(d.d(t.cos() as f32)) * t.cos() * t.sin()
+                })
+                .sum::<f64>()
+                * std::f64::consts::FRAC_PI_2
+                / f64::from(n)
+                * 2.0
+                * std::f64::consts::PI;
+            assert!((integral - 1.0).abs() < 1e-3, "m = {m}: {integral}");
+        }
+    }
+
+    #[test]
+    fn shadowing_is_a_fraction() {
+        assert_eq!(cook_torrance_g(1.0, 1.0, 1.0, 1.0), 1.0);
+        let g = cook_torrance_g(0.9, 0.1, 0.8, 0.5);
+        assert!(g > 0.0 && g < 1.0);
+    }
+}

@@ -8,8 +8,11 @@
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 use photon_render::accel::{Accel, Prim, PrimGeom};
+use photon_render::integrator::photon::estimate_params;
 use photon_render::integrator::{RayCount, path};
 use photon_render::math::{Ray, Vec2, Vec3};
+use photon_render::photon::{PhotonPassOptions, photon_pass};
+use photon_render::render::render;
 use photon_render::sampling::{Pass, Rng, uniform_sphere};
 use photon_render::scene::{Overrides, Scene, load};
 use photon_render::shape::Geometry;
@@ -257,5 +260,48 @@ mod baseline {
     }
 }
 
-criterion_group!(benches, closest_hit, path_samples);
+/// The photon integrator on cornell-caustics, 2 threads: the photon pass
+/// (stored photons per second: 200k global + 1M caustic emitted), with and
+/// without the irradiance precomputation it includes by default, and the
+/// gather pass (camera samples per second at 64 x 64, 16 spp), with and
+/// without precomputed irradiance.
+fn photon_integrator(c: &mut Criterion) {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let s = scene("cornell-caustics.toml");
+    let mut g = c.benchmark_group("photon");
+    g.sample_size(10);
+    let options = PhotonPassOptions::for_scene(&s);
+    let stored = {
+        let m = pool.install(|| photon_pass(&s, s.photons.global, s.photons.caustic, options, &|_| {}));
+        (m.global.len() + m.caustic.len()) as u64
+    };
+    g.throughput(Throughput::Elements(stored));
+    g.bench_function("photon-pass/cornell-caustics/2-threads", |b| {
+        b.iter(|| pool.install(|| photon_pass(&s, s.photons.global, s.photons.caustic, options, &|_| {})).global.len());
+    });
+    // Tracing and map building alone, without the irradiance precomputation.
+    let trace_only = PhotonPassOptions { precompute_irradiance: None, ..options };
+    g.bench_function("photon-pass/cornell-caustics/2-threads/no-precompute", |b| {
+        b.iter(|| {
+            pool.install(|| photon_pass(&s, s.photons.global, s.photons.caustic, trace_only, &|_| {})).global.len()
+        });
+    });
+    let small = Overrides { width: Some(64), height: Some(64), ..Overrides::default() };
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-caustics.toml");
+    let s = load(&path, &small).unwrap();
+    g.throughput(Throughput::Elements(u64::from(64 * 64 * s.render.spp)));
+    for precompute in [true, false] {
+        let opts = PhotonPassOptions { precompute_irradiance: precompute.then(|| estimate_params(&s)), ..options };
+        let maps = pool.install(|| photon_pass(&s, s.photons.global, s.photons.caustic, opts, &|_| {}));
+        let name = if precompute {
+            "gather/cornell-caustics/precomputed-irradiance"
+        } else {
+            "gather/cornell-caustics/full-estimates"
+        };
+        g.bench_function(name, |b| b.iter(|| pool.install(|| render(&s, &maps, &|_| {})).unwrap().stats.rays.total));
+    }
+    g.finish();
+}
+
+criterion_group!(benches, closest_hit, path_samples, photon_integrator);
 criterion_main!(benches);

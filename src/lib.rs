@@ -8,6 +8,7 @@
 #![warn(missing_docs)]
 
 pub mod accel;
+pub mod bssrdf;
 pub mod camera;
 pub mod color;
 pub mod error;

@@ -27,6 +27,8 @@ pub enum Pass {
     VolumePhotons = 4,
     /// Anything a test or bench needs.
     Test = 5,
+    /// Subsurface sample points and their irradiance.
+    Subsurface = 6,
 }
 
 /// SplitMix64 finaliser: a bijective, well-mixing hash of a 64-bit word.

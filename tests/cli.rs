@@ -161,7 +161,11 @@ fn unknown_and_unsupported_integrators() {
 #[test]
 fn unsupported_features_are_rejected_not_ignored() {
     let s = replace("type = \"diffuse\"", "type = \"subsurface\"");
-    rejects(&s, &[], &[], &["bad.toml:10:", "not supported yet"]);
+    rejects(&s, &[], &[], &["bad.toml:10:", "needs a preset"]);
+    let s = replace("type = \"diffuse\"", "type = \"subsurface\"\npreset = \"jade\"");
+    rejects(&s, &[], &[], &["bad.toml:11:", "unknown preset \"jade\""]);
+    let s = replace("type = \"diffuse\"", "type = \"subsurface\"\npreset = \"marble\"\neta = 0.9");
+    rejects(&s, &[], &[], &["bad.toml:12:", "eta"]);
     let s = replace("type = \"diffuse\"", "type = \"measured\"\nfile = \"absent.binary\"");
     rejects(&s, &[], &[], &["bad.toml:11:", "absent.binary"]);
     let s = replace("type = \"diffuse\"", "type = \"cook-torrance\"\nroughness = -0.2");

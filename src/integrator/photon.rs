@@ -28,6 +28,16 @@
 //!   precomputed at the global photons when y is Lambertian. What y emits is
 //!   not added: seen straight from x it is direct light, seen through delta
 //!   surfaces it is a caustic, and both are counted above.
+//!
+//! Translucent surfaces (the dipole BSSRDF) are a delta Fresnel reflection,
+//! followed like a mirror, plus diffusion out of the surface, added where
+//! the ray meets it: for camera rays, light that entered anywhere on the
+//! object, summed over its sample points by the Jensen–Buhler hierarchy
+//! ([`crate::bssrdf::irradiance`]), whose irradiance counts direct light
+//! by shadow rays and the rest from the global map's photons that bounced
+//! before arriving; for final-gather rays, the same with the irradiance
+//! taken as locally uniform (R_d times the nearby mean), an approximation
+//! of light seen only after another diffuse bounce.
 
 use super::{RayCount, direct_light, emission_found};
 use crate::color::Rgb;
@@ -75,7 +85,11 @@ pub fn radiance(
         let Some(hit) = found else { return l };
         let mat = scene.material(&hit);
         let wo = -ray.dir;
-        if !mat.is_specular() {
+        if mat.subsurface().is_some() {
+            // Diffusion out of a translucent surface; its Fresnel reflection
+            // follows below as a delta lobe.
+            l += beta * maps.translucency.radiance(scene, &hit, wo);
+        } else if !mat.is_specular() {
             let n = hit.shading.ng * hit.shading.ng.dot(wo).signum();
             let at_x = if final_gather_on {
                 direct_light(scene, &hit, wo, mat, rng, rays)
@@ -88,7 +102,7 @@ pub fn radiance(
         }
         // A sharp glossy vertex: direct light by a shadow ray (in "direct"
         // mode the maps' own rule holds: light only by BSDF sampling).
-        let sample_lights = final_gather_on && !mat.is_delta();
+        let sample_lights = final_gather_on && !mat.is_delta() && mat.subsurface().is_none();
         if sample_lights {
             l += beta * direct_light(scene, &hit, wo, mat, rng, rays);
         }
@@ -149,7 +163,9 @@ fn final_gather(
             let Some(y) = found else { break };
             let ymat = scene.material(&y);
             let wy = -ray.dir;
-            if !ymat.is_specular() {
+            if ymat.subsurface().is_some() {
+                sum += beta * maps.translucency.radiance_local(scene, &y, wy);
+            } else if !ymat.is_specular() {
                 let ny = y.shading.ng * y.shading.ng.dot(wy).signum();
                 let cached = match ymat.lambert_albedo() {
                     Some(albedo) if !maps.irradiance.is_empty() => {

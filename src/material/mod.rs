@@ -16,6 +16,7 @@ pub mod fresnel;
 pub mod measured;
 pub mod microfacet;
 mod mirror;
+mod subsurface;
 mod ward;
 
 pub use cook_torrance::CookTorrance;
@@ -23,6 +24,7 @@ pub use dielectric::Dielectric;
 pub use diffuse::Diffuse;
 pub use measured::Measured;
 pub use mirror::Mirror;
+pub use subsurface::Subsurface;
 pub use ward::Ward;
 
 use crate::color::Rgb;
@@ -95,6 +97,8 @@ pub enum Material {
     Ward(Ward),
     /// A measured isotropic BRDF (MERL format).
     Measured(Box<Measured>),
+    /// Translucent: the dipole BSSRDF under a smooth dielectric boundary.
+    Subsurface(Box<Subsurface>),
 }
 
 /// Glossy lobes narrower than this (Beckmann m, or Ward's larger alpha) are
@@ -113,7 +117,7 @@ impl Material {
             Material::CookTorrance(m) => m.eval(sh, wo, wi),
             Material::Ward(m) => m.eval(sh, wo, wi),
             Material::Measured(m) => m.eval(sh, wo, wi),
-            Material::Mirror(_) | Material::Dielectric(_) => Rgb::ZERO,
+            Material::Mirror(_) | Material::Dielectric(_) | Material::Subsurface(_) => Rgb::ZERO,
         }
     }
 
@@ -125,7 +129,7 @@ impl Material {
             Material::CookTorrance(m) => m.pdf(sh, wo, wi),
             Material::Ward(m) => m.pdf(sh, wo, wi),
             Material::Measured(m) => m.pdf(sh, wo, wi),
-            Material::Mirror(_) | Material::Dielectric(_) => 0.0,
+            Material::Mirror(_) | Material::Dielectric(_) | Material::Subsurface(_) => 0.0,
         }
     }
 
@@ -139,6 +143,7 @@ impl Material {
             Material::Measured(m) => m.sample(sh, wo, u, u_lobe),
             Material::Mirror(m) => Some(m.sample(sh, wo)),
             Material::Dielectric(m) => m.sample(sh, wo, u_lobe, mode),
+            Material::Subsurface(m) => m.sample(sh, wo, u, u_lobe, mode == Transport::Importance),
         }
     }
 
@@ -160,6 +165,15 @@ impl Material {
             Material::CookTorrance(m) => m.dist.m < SHARP_ROUGHNESS,
             Material::Ward(m) => m.alpha_x.max(m.alpha_y) < SHARP_ROUGHNESS,
             _ => false,
+        }
+    }
+
+    /// The translucent model, if this is one.
+    #[must_use]
+    pub fn subsurface(&self) -> Option<&Subsurface> {
+        match self {
+            Material::Subsurface(m) => Some(m),
+            _ => None,
         }
     }
 

@@ -11,7 +11,9 @@
 //!   unbiased, and a surviving photon's power stays comparable.
 //! - The global map keeps every diffuse hit (paths L (S|D)* D); the caustic
 //!   map keeps the first diffuse hit after one or more specular bounces
-//!   (L S+ D) and stops there. The caustic pass aims its photons at
+//!   (L S+ D) and stops at the first non-delta scattering. Translucent
+//!   surfaces store photons (for their sample points' irradiance) and then
+//!   reflect them (a delta lobe, still "specular") or re-emit them. The caustic pass aims its photons at
 //!   specular objects through projection maps.
 //! - Photon i of map m draws every random number from its own stream
 //!   (seed, m, i), and chunks are concatenated in order: the maps are
@@ -21,6 +23,7 @@ use super::irradiance::{IrradianceCache, IrradiancePoint};
 use super::map::{EstimateParams, PhotonMap};
 use super::projection::{ProjectionMap, Restricts, Target};
 use super::record::{CAUSTIC, Photon};
+use crate::bssrdf::irradiance::Translucency;
 use crate::color::{Rgb, luminance};
 use crate::light::Emission;
 use crate::material::Transport;
@@ -77,6 +80,9 @@ pub struct PhotonMaps {
     /// Irradiance precomputed at one in four global photons (empty unless
     /// requested).
     pub irradiance: IrradianceCache,
+    /// The subsurface sample points and their octrees (empty without
+    /// translucent materials).
+    pub translucency: Translucency,
     /// Wall-clock seconds of the whole pass (tracing and building).
     pub seconds: f64,
 }
@@ -106,7 +112,18 @@ pub fn photon_pass(
     };
     let aim = if options.projection_maps { Aim::at_specular(scene) } else { Aim::everywhere(scene) };
     let caustic_map = PhotonMap::build(trace_many(scene, caustic, &aim, MapKind::Caustic, progress).0, caustic);
-    PhotonMaps { global: global_map, caustic: caustic_map, irradiance, seconds: start.elapsed().as_secs_f64() }
+    let translucency = if scene.materials.iter().any(|m| m.subsurface().is_some()) {
+        Translucency::build(scene, &global_map, &crate::integrator::photon::estimate_params(scene))
+    } else {
+        Translucency::default()
+    };
+    PhotonMaps {
+        global: global_map,
+        caustic: caustic_map,
+        irradiance,
+        translucency,
+        seconds: start.elapsed().as_secs_f64(),
+    }
 }
 
 /// How photons leave the lights: each light's choice probability and, for
@@ -275,10 +292,6 @@ fn trace_photon(scene: &Scene, e: &Emission, mut power: Rgb, kind: MapKind, rng:
                     out.points.push(IrradiancePoint { p: hit.p, n });
                 }
             }
-            if kind == MapKind::Caustic {
-                return;
-            }
-            only_specular = false;
         }
         if bounces >= scene.render.max_depth {
             return;
@@ -286,6 +299,14 @@ fn trace_photon(scene: &Scene, e: &Emission, mut power: Rgb, kind: MapKind, rng:
         bounces += 1;
         let (u, u_lobe) = (rng.vec2(), rng.f32());
         let Some(s) = mat.sample(&hit.shading, wo, u, u_lobe, Transport::Importance) else { return };
+        // A caustic path ends at its first non-delta scattering (a
+        // translucent surface's Fresnel reflection is delta: it goes on).
+        if !s.delta {
+            if kind == MapKind::Caustic {
+                return;
+            }
+            only_specular = false;
+        }
         let survive = s.weight.max_element().min(1.0);
         if survive <= 0.0 || rng.f32() >= survive {
             return;

@@ -10,12 +10,13 @@
 use super::desc::{CameraDesc, LightDesc, MaterialDesc, PhotonsDesc, RenderDesc, SceneDesc, ShapeDesc, V3};
 use super::{Filter, Gather, IntegratorKind, PhotonSettings, RenderSettings, Scene, Shape};
 use crate::accel::{Accel, Prim, PrimGeom};
+use crate::bssrdf::dipole::{self, DipoleRgb};
 use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::error::{Error, Location, Result};
 use crate::light::{Light, LightContext};
 use crate::material::microfacet::Beckmann;
-use crate::material::{CookTorrance, Dielectric, Diffuse, Material, Measured, Mirror, Ward};
+use crate::material::{CookTorrance, Dielectric, Diffuse, Material, Measured, Mirror, Subsurface, Ward};
 use crate::math::{Mat3, Mat4, Vec3};
 use crate::shape::{Geometry, Mesh, Quad, Sphere};
 use std::collections::{BTreeMap, BTreeSet};
@@ -284,6 +285,14 @@ fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Scene> {
     }
     let materials_by_name = materials(ctx, &desc.materials)?;
     let materials = material_list(ctx, &desc.materials, dir)?;
+    if render.integrator == IntegratorKind::Path
+        && let Some((name, _)) = desc.materials.iter().find(|(_, d)| matches!(d, MaterialDesc::Subsurface { .. }))
+    {
+        return Err(ctx.err(
+            &[Key::Name("materials"), Key::Name(name.as_str()), Key::Name("type")],
+            "the path integrator does not render \"subsurface\" materials yet (use integrator = \"photon\")",
+        ));
+    }
     if desc.shapes.is_empty() {
         return Err(ctx.err(&[], "the scene has no [[shapes]]: at least one is required"));
     }
@@ -518,8 +527,41 @@ fn material_list(ctx: &Ctx, descs: &BTreeMap<String, MaterialDesc>, dir: &Path) 
                         .map_err(|msg| ctx.err(&at("file"), format!("{}: {msg}", path.display())))?;
                     Material::Measured(Box::new(m))
                 }
-                MaterialDesc::Subsurface { .. } => {
-                    return Err(ctx.err(&at("type"), "material type \"subsurface\" is not supported yet"));
+                MaterialDesc::Subsurface { preset, sigma_s_prime, sigma_a, eta, mm_per_unit, max_error } => {
+                    let row = match preset {
+                        Some(name) => Some(dipole::preset(name).ok_or_else(|| {
+                            let names: Vec<&str> = dipole::PRESETS.iter().map(|p| p.0).collect();
+                            ctx.err(&at("preset"), format!("unknown preset \"{name}\" (one of {})", names.join(", ")))
+                        })?),
+                        None => None,
+                    };
+                    let coefficient = |key: &'static str, given: Option<V3>, from_preset: Option<[f64; 3]>| match (
+                        given,
+                        from_preset,
+                    ) {
+                        (Some(v), _) => {
+                            let c = ctx.color(&at(key), v)?;
+                            if c.min_element() <= 0.0 {
+                                return Err(ctx.err(&at(key), format!("must be positive per channel, not {v:?}")));
+                            }
+                            Ok(c.to_array().map(f64::from))
+                        }
+                        (None, Some(p)) => Ok(p),
+                        (None, None) => {
+                            Err(ctx.err(&at("type"), format!("a subsurface material needs a preset or {key}")))
+                        }
+                    };
+                    let s = coefficient("sigma_s_prime", *sigma_s_prime, row.map(|r| r.1))?;
+                    let a = coefficient("sigma_a", *sigma_a, row.map(|r| r.2))?;
+                    let eta = ctx.finite(&at("eta"), *eta)?;
+                    if eta <= 1.0 {
+                        return Err(ctx.err(&at("eta"), format!("must exceed 1 (a denser medium inside), not {eta}")));
+                    }
+                    let mm = ctx.positive(&at("mm_per_unit"), *mm_per_unit)?;
+                    let max_error = ctx.positive(&at("max_error"), *max_error)?;
+                    let dipole =
+                        DipoleRgb::new(s, a, f64::from(eta), f64::from(mm)).map_err(|msg| ctx.err(&at("type"), msg))?;
+                    Material::Subsurface(Box::new(Subsurface { dipole, eta, max_error }))
                 }
             })
         })

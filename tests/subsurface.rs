@@ -1,0 +1,82 @@
+//! The dipole BSSRDF in a render: a thick, wide translucent slab lit at
+//! normal incidence by a directional light of irradiance E and seen from
+//! straight above shows L = (1 - F(0))^2 R_d E / pi per channel (Jensen
+//! 2001's semi-infinite medium), and the path integrator refuses such
+//! scenes rather than render them wrong.
+
+mod common;
+use common::render;
+use photon_render::bssrdf::dipole::{DipoleRgb, preset};
+
+/// A 200 x 200 mm slab of `material` (1 scene unit = 1 mm), its top face
+/// at y = 0; the camera 40 mm above looks straight down at a 7 mm patch
+/// in the middle, 25 diffusion lengths or more from every edge.
+fn slab(material: &str, integrator: &str) -> String {
+    format!(
+        r#"
+[render]
+integrator = "{integrator}"
+width = 8
+height = 8
+spp = 2
+max_depth = 4
+
+[camera]
+position = [0, 40, 0]
+look_at = [0, 0, 0]
+up = [0, 0, -1]
+fov = 10
+
+[photons]
+global = 20000
+caustic = 0
+k = 50
+final_gather_rays = 4
+
+[materials.slab]
+type = "subsurface"
+preset = "{material}"
+
+[[shapes]]
+type = "quad"
+origin = [-100, 0, 100]
+edge_u = [200, 0, 0]
+edge_v = [0, 0, -200]
+material = "slab"
+
+[[lights]]
+type = "directional"
+direction = [0, -1, 0]
+irradiance = [2, 2, 2]
+"#
+    )
+}
+
+#[test]
+fn a_lit_slab_shows_the_closed_form_radiance() {
+    for name in ["Skin1", "Ketchup"] {
+        let film = render(&common::scene(&slab(name, "photon")), 2);
+        let (_, s, a) = preset(name).unwrap();
+        let dipole = DipoleRgb::new(*s, *a, 1.3, 1.0).unwrap();
+        let f0 = ((1.3f64 - 1.0) / (1.3 + 1.0)).powi(2);
+        let n = film.pixels.len() as f64;
+        for c in 0..3 {
+            let expect = (1.0 - f0).powi(2) * dipole.0[c].total() * 2.0 / std::f64::consts::PI;
+            let mean = film.pixels.iter().map(|p| f64::from(p[c])).sum::<f64>() / n;
+            eprintln!("{name}[{c}]: rendered {mean:.5}, closed form {expect:.5}, ratio {:.4}", mean / expect);
+            // The issue's 3 %: the direct light is exact (a directional light
+            // at normal incidence), so what remains is the hierarchy's
+            // approximation (< 1 %, tests in bssrdf::irradiance) and the
+            // quadrature of R_d over the jittered point grid.
+            assert!((mean / expect - 1.0).abs() < 0.03, "{name}[{c}]: {mean} vs {expect}");
+        }
+    }
+}
+
+#[test]
+fn the_path_integrator_refuses_subsurface_materials() {
+    let text = slab("Marble", "path");
+    let path = common::root().join("tests/inline.toml");
+    let err = photon_render::scene::build::parse(&path, &text, &Default::default()).unwrap_err().to_string();
+    assert!(err.contains("inline.toml:") && err.contains("subsurface"), "{err}");
+}

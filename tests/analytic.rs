@@ -87,20 +87,7 @@ intensity = [{intensity}, {intensity}, {intensity}]
 #[test]
 fn furnace_box() {
     let (le, rho) = (0.5f64, 0.7f64);
-    let mut faces = String::new();
-    // Six inward-facing faces of [-1, 1]^3 (u x v points into the box).
-    for (o, u, v) in [
-        ("[-1,-1,-1]", "[2,0,0]", "[0,2,0]"),
-        ("[-1,-1,1]", "[0,2,0]", "[2,0,0]"),
-        ("[-1,-1,-1]", "[0,0,2]", "[2,0,0]"),
-        ("[-1,1,-1]", "[2,0,0]", "[0,0,2]"),
-        ("[-1,-1,-1]", "[0,2,0]", "[0,0,2]"),
-        ("[1,-1,-1]", "[0,0,2]", "[0,2,0]"),
-    ] {
-        faces += &format!(
-            "[[shapes]]\ntype = \"quad\"\norigin = {o}\nedge_u = {u}\nedge_v = {v}\nmaterial = \"m\"\nemission = [{le}, {le}, {le}]\n"
-        );
-    }
+    let faces = common::furnace_faces(le);
     let s = scene(&format!(
         r#"
 [render]

@@ -227,19 +227,7 @@ fn directional_light_is_uniform_and_the_disc_cuts_corner_leaks() {
 
 /// A closed box whose six faces all emit Le and reflect with albedo rho.
 fn furnace(rho: f64, le: f64, extra: &str) -> Scene {
-    let mut faces = String::new();
-    for (o, u, v) in [
-        ("[-1,-1,-1]", "[2,0,0]", "[0,2,0]"),
-        ("[-1,-1,1]", "[0,2,0]", "[2,0,0]"),
-        ("[-1,-1,-1]", "[0,0,2]", "[2,0,0]"),
-        ("[-1,1,-1]", "[2,0,0]", "[0,0,2]"),
-        ("[-1,-1,-1]", "[0,2,0]", "[0,0,2]"),
-        ("[1,-1,-1]", "[0,0,2]", "[0,2,0]"),
-    ] {
-        faces += &format!(
-            "[[shapes]]\ntype = \"quad\"\norigin = {o}\nedge_u = {u}\nedge_v = {v}\nmaterial = \"m\"\nemission = [{le}, {le}, {le}]\n"
-        );
-    }
+    let faces = common::furnace_faces(le);
     scene(&format!(
         r#"
 [render]

@@ -14,11 +14,10 @@
 //! | roughness | 0.2 | Beckmann m |
 //! | ior | 1.5 | index of the Fresnel term |
 
-use super::microfacet::{Beckmann, cook_torrance_g, reflected_pdf};
+use super::microfacet::{Beckmann, HalfVectorLobe, cook_torrance_g, mixture_pdf, mixture_sample};
 use super::{BsdfSample, Shading, fresnel};
-use crate::color::{Rgb, luminance};
-use crate::math::{Frame, Vec2, Vec3, reflect};
-use crate::sampling::{cosine_hemisphere, cosine_hemisphere_pdf};
+use crate::color::Rgb;
+use crate::math::{Frame, Vec2, Vec3};
 use std::f32::consts::FRAC_1_PI;
 
 /// The Cook–Torrance model.
@@ -34,14 +33,28 @@ pub struct CookTorrance {
     pub ior: f32,
 }
 
-impl CookTorrance {
-    /// Probability of sampling the specular lobe.
-    fn spec_prob(&self) -> f32 {
-        let (s, d) = (luminance(self.specular), luminance(self.albedo));
-        if s + d <= 0.0 { 0.5 } else { s / (s + d) }
+impl HalfVectorLobe for CookTorrance {
+    fn albedo(&self) -> Rgb {
+        self.albedo
     }
 
-    pub(super) fn eval(&self, sh: &Shading, wo: Vec3, wi: Vec3) -> Rgb {
+    fn specular(&self) -> Rgb {
+        self.specular
+    }
+
+    fn frame(&self, n: Vec3) -> Frame {
+        Frame::from_normal(n)
+    }
+
+    fn pdf_h(&self, h: Vec3) -> f32 {
+        self.dist.pdf_h(h.z)
+    }
+
+    fn sample_h(&self, u: Vec2) -> Vec3 {
+        self.dist.sample_h(u)
+    }
+
+    fn eval(&self, sh: &Shading, wo: Vec3, wi: Vec3) -> Rgb {
         if !sh.same_side(wo, wi) {
             return Rgb::ZERO;
         }
@@ -57,38 +70,15 @@ impl CookTorrance {
         let f = fresnel::dielectric(v_h, 1.0, self.ior);
         self.albedo * FRAC_1_PI + self.specular * (d * g * f / (4.0 * cos_i * cos_o))
     }
+}
 
+impl CookTorrance {
     pub(super) fn pdf(&self, sh: &Shading, wo: Vec3, wi: Vec3) -> f32 {
-        if !sh.same_side(wo, wi) {
-            return 0.0;
-        }
-        let n = sh.facing(wo);
-        let cos_i = n.dot(wi);
-        if cos_i <= 0.0 || n.dot(wo) <= 0.0 {
-            return 0.0;
-        }
-        let p = self.spec_prob();
-        let spec = (wo + wi).try_normalize().map_or(0.0, |h| reflected_pdf(self.dist.pdf_h(n.dot(h)), wo.dot(h)));
-        (1.0 - p) * cosine_hemisphere_pdf(cos_i) + p * spec
+        mixture_pdf(self, sh, wo, wi)
     }
 
     pub(super) fn sample(&self, sh: &Shading, wo: Vec3, u: Vec2, u_lobe: f32) -> Option<BsdfSample> {
-        let n = sh.facing(wo);
-        if n.dot(wo) <= 0.0 {
-            return None;
-        }
-        let frame = Frame::from_normal(n);
-        let wi = if u_lobe < self.spec_prob() {
-            reflect(wo, frame.to_world(self.dist.sample_h(u)))
-        } else {
-            frame.to_world(cosine_hemisphere(u))
-        };
-        let pdf = self.pdf(sh, wo, wi);
-        if pdf <= 0.0 {
-            return None;
-        }
-        let weight = self.eval(sh, wo, wi) * (n.dot(wi).abs() / pdf);
-        Some(BsdfSample { wi, weight, pdf, delta: false, radiance_scale: 1.0 })
+        mixture_sample(self, sh, wo, u, u_lobe)
     }
 }
 

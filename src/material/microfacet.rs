@@ -2,7 +2,10 @@
 //! distribution of half-vectors (roughness m = RMS slope), its importance
 //! sampling, and Cook and Torrance's geometric attenuation.
 
-use crate::math::{Vec2, Vec3};
+use super::{BsdfSample, Shading};
+use crate::color::{Rgb, luminance};
+use crate::math::{Frame, Vec2, Vec3, reflect};
+use crate::sampling::{cosine_hemisphere, cosine_hemisphere_pdf};
 use std::f32::consts::PI;
 
 /// Beckmann's distribution, normalised so that the integral of D(h) cos
@@ -51,6 +54,73 @@ pub fn cook_torrance_g(n_h: f32, n_v: f32, n_l: f32, v_h: f32) -> f32 {
         return 0.0;
     }
     (2.0 * n_h * n_v / v_h).min(2.0 * n_h * n_l / v_h).clamp(0.0, 1.0)
+}
+
+/// A Lambertian lobe plus a glossy lobe sampled through its half-vector:
+/// what Cook–Torrance and Ward share. Sampling picks the glossy lobe with
+/// probability proportional to the lobes' colours; [`mixture_pdf`] and
+/// [`mixture_sample`] do the rest once for both models.
+pub(super) trait HalfVectorLobe {
+    /// Diffuse reflectance.
+    fn albedo(&self) -> Rgb;
+    /// The glossy lobe's colour.
+    fn specular(&self) -> Rgb;
+    /// The local frame (z = `n`) the half-vector density is written in.
+    fn frame(&self, n: Vec3) -> Frame;
+    /// Density of a local half-vector.
+    fn pdf_h(&self, h: Vec3) -> f32;
+    /// A local half-vector drawn with density `pdf_h`.
+    fn sample_h(&self, u: Vec2) -> Vec3;
+    /// f(wo, wi) without the cosine.
+    fn eval(&self, sh: &Shading, wo: Vec3, wi: Vec3) -> Rgb;
+
+    /// Probability of sampling the glossy lobe.
+    fn glossy_prob(&self) -> f32 {
+        let (s, d) = (luminance(self.specular()), luminance(self.albedo()));
+        if s + d <= 0.0 { 0.5 } else { s / (s + d) }
+    }
+}
+
+/// The mixture's solid-angle density of `wi`.
+pub(super) fn mixture_pdf(m: &impl HalfVectorLobe, sh: &Shading, wo: Vec3, wi: Vec3) -> f32 {
+    if !sh.same_side(wo, wi) {
+        return 0.0;
+    }
+    let n = sh.facing(wo);
+    let cos_i = n.dot(wi);
+    if cos_i <= 0.0 || n.dot(wo) <= 0.0 {
+        return 0.0;
+    }
+    let p = m.glossy_prob();
+    let frame = m.frame(n);
+    let glossy = (wo + wi).try_normalize().map_or(0.0, |h| reflected_pdf(m.pdf_h(frame.to_local(h)), wo.dot(h)));
+    (1.0 - p) * cosine_hemisphere_pdf(cos_i) + p * glossy
+}
+
+/// Sample the mixture: the glossy lobe by its half-vector, else the cosine.
+pub(super) fn mixture_sample(
+    m: &impl HalfVectorLobe,
+    sh: &Shading,
+    wo: Vec3,
+    u: Vec2,
+    u_lobe: f32,
+) -> Option<BsdfSample> {
+    let n = sh.facing(wo);
+    if n.dot(wo) <= 0.0 {
+        return None;
+    }
+    let frame = m.frame(n);
+    let wi = if u_lobe < m.glossy_prob() {
+        reflect(wo, frame.to_world(m.sample_h(u)))
+    } else {
+        frame.to_world(cosine_hemisphere(u))
+    };
+    let pdf = mixture_pdf(m, sh, wo, wi);
+    if pdf <= 0.0 {
+        return None;
+    }
+    let weight = m.eval(sh, wo, wi) * (n.dot(wi).abs() / pdf);
+    Some(BsdfSample { wi, weight, pdf, delta: false, radiance_scale: 1.0 })
 }
 
 /// The density of a reflected direction when its half-vector was drawn

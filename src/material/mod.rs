@@ -27,6 +27,8 @@ pub use mirror::Mirror;
 pub use subsurface::Subsurface;
 pub use ward::Ward;
 
+use microfacet::HalfVectorLobe;
+
 use crate::color::Rgb;
 use crate::math::{Vec2, Vec3};
 

@@ -16,11 +16,10 @@
 //! | alpha_x, alpha_y | 0.1, 0.1 | roughness along X and Y |
 //! | tangent | [1, 0, 0] | direction of X, projected onto the surface |
 
-use super::microfacet::reflected_pdf;
+use super::microfacet::{HalfVectorLobe, mixture_pdf, mixture_sample};
 use super::{BsdfSample, Shading};
-use crate::color::{Rgb, luminance};
-use crate::math::{Frame, Vec2, Vec3, reflect};
-use crate::sampling::{cosine_hemisphere, cosine_hemisphere_pdf};
+use crate::color::Rgb;
+use crate::math::{Frame, Vec2, Vec3};
 use std::f32::consts::{FRAC_1_PI, PI};
 
 /// The Ward model.
@@ -39,9 +38,31 @@ pub struct Ward {
 }
 
 impl Ward {
-    fn spec_prob(&self) -> f32 {
-        let (s, d) = (luminance(self.specular), luminance(self.albedo));
-        if s + d <= 0.0 { 0.5 } else { s / (s + d) }
+    /// The exponent's factor and the h density's common part for local h.
+    fn lobe(&self, h: Vec3) -> f32 {
+        if h.z <= 0.0 {
+            return 0.0;
+        }
+        let e = ((h.x / self.alpha_x).powi(2) + (h.y / self.alpha_y).powi(2)) / (h.z * h.z);
+        (-e).exp()
+    }
+
+    pub(super) fn pdf(&self, sh: &Shading, wo: Vec3, wi: Vec3) -> f32 {
+        mixture_pdf(self, sh, wo, wi)
+    }
+
+    pub(super) fn sample(&self, sh: &Shading, wo: Vec3, u: Vec2, u_lobe: f32) -> Option<BsdfSample> {
+        mixture_sample(self, sh, wo, u, u_lobe)
+    }
+}
+
+impl HalfVectorLobe for Ward {
+    fn albedo(&self) -> Rgb {
+        self.albedo
+    }
+
+    fn specular(&self) -> Rgb {
+        self.specular
     }
 
     /// The local frame (X, Y, N) at a point with normal `n`.
@@ -53,47 +74,8 @@ impl Ward {
         }
     }
 
-    /// The exponent's factor and the h density's common part for local h.
-    fn lobe(&self, h: Vec3) -> f32 {
-        if h.z <= 0.0 {
-            return 0.0;
-        }
-        let e = ((h.x / self.alpha_x).powi(2) + (h.y / self.alpha_y).powi(2)) / (h.z * h.z);
-        (-e).exp()
-    }
-
-    pub(super) fn eval(&self, sh: &Shading, wo: Vec3, wi: Vec3) -> Rgb {
-        if !sh.same_side(wo, wi) {
-            return Rgb::ZERO;
-        }
-        let n = sh.facing(wo);
-        let (cos_o, cos_i) = (n.dot(wo), n.dot(wi));
-        if cos_o <= 0.0 || cos_i <= 0.0 {
-            return Rgb::ZERO;
-        }
-        let Some(h) = (wo + wi).try_normalize() else { return self.albedo * FRAC_1_PI };
-        let hl = self.frame(n).to_local(h);
-        let spec = self.lobe(hl) / (4.0 * PI * self.alpha_x * self.alpha_y * (cos_i * cos_o).sqrt());
-        self.albedo * FRAC_1_PI + self.specular * spec
-    }
-
     fn pdf_h(&self, hl: Vec3) -> f32 {
         if hl.z <= 0.0 { 0.0 } else { self.lobe(hl) / (PI * self.alpha_x * self.alpha_y * hl.z.powi(3)) }
-    }
-
-    pub(super) fn pdf(&self, sh: &Shading, wo: Vec3, wi: Vec3) -> f32 {
-        if !sh.same_side(wo, wi) {
-            return 0.0;
-        }
-        let n = sh.facing(wo);
-        let cos_i = n.dot(wi);
-        if cos_i <= 0.0 || n.dot(wo) <= 0.0 {
-            return 0.0;
-        }
-        let p = self.spec_prob();
-        let frame = self.frame(n);
-        let spec = (wo + wi).try_normalize().map_or(0.0, |h| reflected_pdf(self.pdf_h(frame.to_local(h)), wo.dot(h)));
-        (1.0 - p) * cosine_hemisphere_pdf(cos_i) + p * spec
     }
 
     /// A half-vector (local) by the model's inversion.
@@ -108,23 +90,19 @@ impl Ward {
         Vec3::new(sin * c, sin * s, cos)
     }
 
-    pub(super) fn sample(&self, sh: &Shading, wo: Vec3, u: Vec2, u_lobe: f32) -> Option<BsdfSample> {
+    fn eval(&self, sh: &Shading, wo: Vec3, wi: Vec3) -> Rgb {
+        if !sh.same_side(wo, wi) {
+            return Rgb::ZERO;
+        }
         let n = sh.facing(wo);
-        if n.dot(wo) <= 0.0 {
-            return None;
+        let (cos_o, cos_i) = (n.dot(wo), n.dot(wi));
+        if cos_o <= 0.0 || cos_i <= 0.0 {
+            return Rgb::ZERO;
         }
-        let frame = self.frame(n);
-        let wi = if u_lobe < self.spec_prob() {
-            reflect(wo, frame.to_world(self.sample_h(u)))
-        } else {
-            frame.to_world(cosine_hemisphere(u))
-        };
-        let pdf = self.pdf(sh, wo, wi);
-        if pdf <= 0.0 {
-            return None;
-        }
-        let weight = self.eval(sh, wo, wi) * (n.dot(wi).abs() / pdf);
-        Some(BsdfSample { wi, weight, pdf, delta: false, radiance_scale: 1.0 })
+        let Some(h) = (wo + wi).try_normalize() else { return self.albedo * FRAC_1_PI };
+        let hl = self.frame(n).to_local(h);
+        let spec = self.lobe(hl) / (4.0 * PI * self.alpha_x * self.alpha_y * (cos_i * cos_o).sqrt());
+        self.albedo * FRAC_1_PI + self.specular * spec
     }
 }
 

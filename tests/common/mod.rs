@@ -60,3 +60,22 @@ pub fn z_bound(tests: usize) -> f64 {
     // P(|Z| > z) <= exp(-z^2 / 2) gives z = sqrt(2 ln(1/alpha)).
     (2.0 * (1.0 / alpha).ln()).sqrt()
 }
+
+/// The six inward-facing faces of the box [-1, 1]^3 (u x v points into the
+/// box) as `[[shapes]]` of material "m", each emitting `le`.
+pub fn furnace_faces(le: f64) -> String {
+    let mut faces = String::new();
+    for (o, u, v) in [
+        ("[-1,-1,-1]", "[2,0,0]", "[0,2,0]"),
+        ("[-1,-1,1]", "[0,2,0]", "[2,0,0]"),
+        ("[-1,-1,-1]", "[0,0,2]", "[2,0,0]"),
+        ("[-1,1,-1]", "[2,0,0]", "[0,0,2]"),
+        ("[-1,-1,-1]", "[0,2,0]", "[0,0,2]"),
+        ("[1,-1,-1]", "[0,0,2]", "[0,2,0]"),
+    ] {
+        faces += &format!(
+            "[[shapes]]\ntype = \"quad\"\norigin = {o}\nedge_u = {u}\nedge_v = {v}\nmaterial = \"m\"\nemission = [{le}, {le}, {le}]\n"
+        );
+    }
+    faces
+}

@@ -1,8 +1,8 @@
 //! The dipole BSSRDF in a render: a thick, wide translucent slab lit at
 //! normal incidence by a directional light of irradiance E and seen from
 //! straight above shows L = (1 - F(0))^2 R_d E / pi per channel (Jensen
-//! 2001's semi-infinite medium), and the path integrator refuses such
-//! scenes rather than render them wrong.
+//! 2001's semi-infinite medium), the same bits at any thread count, and
+//! the path integrator refuses such scenes rather than render them wrong.
 
 mod common;
 use common::render;
@@ -79,4 +79,13 @@ fn the_path_integrator_refuses_subsurface_materials() {
     let path = common::root().join("tests/inline.toml");
     let err = photon_render::scene::build::parse(&path, &text, &Default::default()).unwrap_err().to_string();
     assert!(err.contains("inline.toml:") && err.contains("subsurface"), "{err}");
+}
+
+#[test]
+fn translucent_images_are_identical_at_any_thread_count() {
+    let s = common::scene(&slab("Skin2", "photon"));
+    let (a, b) = (render(&s, 1), render(&s, 2));
+    assert!(
+        a.pixels.iter().zip(&b.pixels).all(|(x, y)| x.to_array().map(f32::to_bits) == y.to_array().map(f32::to_bits))
+    );
 }

@@ -31,8 +31,9 @@ pub struct IrradiancePoint {
 #[derive(Debug, Default)]
 pub struct IrradianceCache {
     tree: Option<ImmutableKdTree<f32, 3>>,
-    normals: Vec<Vec3>,
-    values: Vec<Rgb>,
+    /// Per point, in the tree's item order: normal and irradiance side by
+    /// side, so a lookup touches one cache line for both.
+    entries: Vec<(Vec3, Rgb)>,
     /// Seconds spent estimating and building.
     pub build_seconds: f64,
 }
@@ -50,8 +51,7 @@ impl IrradianceCache {
         let tree = if coords.is_empty() { None } else { ImmutableKdTree::new_from_slice(&coords).ok() };
         IrradianceCache {
             tree,
-            normals: points.iter().map(|pt| pt.n).collect(),
-            values,
+            entries: points.iter().map(|pt| pt.n).zip(values).collect(),
             build_seconds: start.elapsed().as_secs_f64(),
         }
     }
@@ -59,20 +59,20 @@ impl IrradianceCache {
     /// Number of points.
     #[must_use]
     pub fn len(&self) -> usize {
-        self.values.len()
+        self.entries.len()
     }
 
     /// Whether there is no point.
     #[must_use]
     pub fn is_empty(&self) -> bool {
-        self.values.is_empty()
+        self.entries.is_empty()
     }
 
     /// Bytes held: per point a position and index in the tree (16), a normal
     /// (12) and an irradiance (12).
     #[must_use]
     pub fn bytes(&self) -> u64 {
-        self.values.len() as u64 * 40
+        self.entries.len() as u64 * 40
     }
 
     /// Irradiance of the nearest point within `max_d2` whose normal matches
@@ -80,17 +80,29 @@ impl IrradianceCache {
     #[must_use]
     pub fn lookup(&self, p: Vec3, n: Vec3, max_d2: f32) -> Option<Rgb> {
         let tree = self.tree.as_ref()?;
-        // Usually the nearest point matches: one cheap nearest-one query.
+        // Usually a point of the leaf holding p is near enough and matches:
+        // one descent, no backtracking (kiddo's approximate nearest one).
+        // The irradiance is smooth on the scale of the points' spacing, so
+        // the leaf's nearest serves as well as the true nearest; the test
+        // of precomputed against full estimates measures the difference.
+        let near = tree.query(&p.to_array()).nearest_one::<SquaredEuclidean<f32>>().approx().execute();
+        if near.distance <= max_d2 && self.entries[near.item as usize].0.dot(n) > NORMAL_MATCH {
+            return Some(self.entries[near.item as usize].1);
+        }
         let nearest = tree.query(&p.to_array()).nearest_one::<SquaredEuclidean<f32>>().execute();
         if nearest.distance > max_d2 {
             return None;
         }
-        if self.normals[nearest.item as usize].dot(n) > NORMAL_MATCH {
-            return Some(self.values[nearest.item as usize]);
+        if self.entries[nearest.item as usize].0.dot(n) > NORMAL_MATCH {
+            return Some(self.entries[nearest.item as usize].1);
         }
         let k = NonZero::new(CANDIDATES)?;
         let found = tree.query(&p.to_array()).nearest_n::<SquaredEuclidean<f32>>(k).within(max_d2).execute();
         // `found` is sorted by distance: the first match is the nearest.
-        found.iter().find(|r| self.normals[r.item as usize].dot(n) > NORMAL_MATCH).map(|r| self.values[r.item as usize])
+        found
+            .iter()
+            .map(|r| self.entries[r.item as usize])
+            .find(|(normal, _)| normal.dot(n) > NORMAL_MATCH)
+            .map(|(_, e)| e)
     }
 }

@@ -10,7 +10,9 @@ use photon_render::film::Film;
 use photon_render::film::{check_writable, write_atomically};
 use photon_render::photon::{PhotonMap, PhotonMaps, PhotonPassOptions, photon_pass};
 use photon_render::render::{RenderStats, Rendered, render, show_photons, tile_count};
-use photon_render::report::{ImageReport, MapReport, PhotonMaps as ReportMaps, Rays, Report, Seconds};
+use photon_render::report::{
+    ImageReport, MapReport, PhotonMaps as ReportMaps, Rays, Report, Seconds, SubsurfaceReport,
+};
 use photon_render::scene::{self, Gather, IntegratorKind, Overrides};
 use photon_render::sequence;
 use photon_render::sheet::write_sheet;
@@ -231,6 +233,11 @@ fn run(cli: &Cli) -> Result<()> {
                 global: map_report(&maps.global),
                 caustic: map_report(&maps.caustic),
                 volume: MapReport::default(),
+            },
+            subsurface: SubsurfaceReport {
+                points: maps.translucency.trees.iter().map(|t| t.points().len() as u64).sum(),
+                nodes: maps.translucency.trees.iter().map(|t| t.node_count() as u64).sum(),
+                seconds: maps.translucency.seconds,
             },
         });
         let n = match &counts.sequence {

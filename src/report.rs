@@ -37,6 +37,20 @@ pub struct ImageReport {
     pub dropped_samples: u64,
     /// Photon maps.
     pub photons: PhotonMaps,
+    /// Subsurface sample points (zero without translucent materials).
+    pub subsurface: SubsurfaceReport,
+}
+
+/// The Jensen–Buhler sample points of every translucent material.
+#[derive(Debug, Clone, Copy, Serialize, Default)]
+pub struct SubsurfaceReport {
+    /// Sample points.
+    pub points: u64,
+    /// Octree nodes.
+    pub nodes: u64,
+    /// Seconds to spread the points, compute their irradiance and build
+    /// the octrees (part of the photon pass).
+    pub seconds: f64,
 }
 
 /// Wall-clock seconds.

@@ -5,10 +5,11 @@
 //! looks up the nearest precomputed point whose normal matches, one cheap
 //! nearest-neighbour query instead of a k-photon estimate.
 
+use super::map::PhotonTree;
 use super::map::{EstimateParams, PhotonMap};
 use crate::color::Rgb;
 use crate::math::Vec3;
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use kiddo::SquaredEuclidean;
 use rayon::prelude::*;
 use std::num::NonZero;
 
@@ -30,7 +31,7 @@ pub struct IrradiancePoint {
 /// Irradiance at a set of points, searchable by position.
 #[derive(Debug, Default)]
 pub struct IrradianceCache {
-    tree: Option<ImmutableKdTree<f32, 3>>,
+    tree: Option<PhotonTree>,
     /// Per point, in the tree's item order: normal and irradiance side by
     /// side, so a lookup touches one cache line for both.
     entries: Vec<(Vec3, Rgb)>,
@@ -48,7 +49,7 @@ impl IrradianceCache {
             .map_init(Vec::new, |scratch, pt| map.estimate(pt.p, pt.n, params, scratch, |_| Rgb::ONE))
             .collect();
         let coords: Vec<[f32; 3]> = points.iter().map(|pt| pt.p.to_array()).collect();
-        let tree = if coords.is_empty() { None } else { ImmutableKdTree::new_from_slice(&coords).ok() };
+        let tree = if coords.is_empty() { None } else { PhotonTree::new_from_slice(&coords).ok() };
         IrradianceCache {
             tree,
             entries: points.iter().map(|pt| pt.n).zip(values).collect(),
@@ -68,11 +69,11 @@ impl IrradianceCache {
         self.entries.is_empty()
     }
 
-    /// Bytes held: per point a position and index in the tree (16), a normal
-    /// (12) and an irradiance (12).
+    /// Bytes held: per point its share of the tree, a normal (12) and an
+    /// irradiance (12).
     #[must_use]
     pub fn bytes(&self) -> u64 {
-        self.entries.len() as u64 * 40
+        self.entries.len() as u64 * (super::map::TREE_BYTES_PER_POINT + 24)
     }
 
     /// Irradiance of the nearest point within `max_d2` whose normal matches

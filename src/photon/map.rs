@@ -25,10 +25,24 @@ use super::record::Photon;
 use crate::color::Rgb;
 use crate::math::Vec3;
 use crate::scene::Filter;
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use kiddo::leaf_strategy::VecOfArenas;
+use kiddo::{Eytzinger, KdTree, SquaredEuclidean};
 use rayon::prelude::*;
 use std::f32::consts::PI;
 use std::num::NonZero;
+
+/// The kd-tree over photon positions: kiddo's immutable layout (Eytzinger
+/// stems, arena leaves) with 4 points per leaf instead of its default 32.
+/// Measured on 1M photons on the Cornell walls, coherent queries: k = 50
+/// at 157 k/s against 100 k/s, k = 100 at 110 k/s against 75 k/s; the
+/// price is about 26 bytes a point instead of 17.
+pub type PhotonTree = KdTree<f32, u32, Eytzinger, VecOfArenas<f32, u32, 3, LEAF>, 3, LEAF>;
+
+/// Points per leaf of [`PhotonTree`].
+const LEAF: usize = 4;
+
+/// The tree's bytes per point (RSS growth while building 4M points).
+pub const TREE_BYTES_PER_POINT: u64 = 26;
 
 /// Half-thickness of the gather disc, as a fraction of the radius.
 pub const DISC_THICKNESS: f32 = 0.25;
@@ -63,7 +77,7 @@ pub struct EstimateParams {
 #[derive(Debug, Default)]
 pub struct PhotonMap {
     photons: Vec<Photon>,
-    tree: Option<ImmutableKdTree<f32, 3>>,
+    tree: Option<PhotonTree>,
     /// Photons emitted to build this map.
     pub emitted: u64,
     /// Seconds spent ordering the records and building the tree.
@@ -112,7 +126,7 @@ impl PhotonMap {
         let coords: Vec<[f32; 3]> = photons.iter().map(|p| p.position).collect();
         // new_from_slice fails only past 2^32 points, which the scene
         // validation rules out; an empty map has no tree.
-        let tree = if coords.is_empty() { None } else { ImmutableKdTree::new_from_slice(&coords).ok() };
+        let tree = if coords.is_empty() { None } else { PhotonTree::new_from_slice(&coords).ok() };
         PhotonMap { photons, tree, emitted, build_seconds: start.elapsed().as_secs_f64() }
     }
 
@@ -134,11 +148,11 @@ impl PhotonMap {
         self.photons.is_empty()
     }
 
-    /// Memory held: records plus the tree's points and indices (20 + 16
-    /// bytes a photon; the tree's stems add a fraction of a byte).
+    /// Memory held: records plus the tree (20 + [`TREE_BYTES_PER_POINT`]
+    /// bytes a photon).
     #[must_use]
     pub fn bytes(&self) -> u64 {
-        let tree = self.tree.as_ref().map_or(0, |t| t.size() as u64 * 16);
+        let tree = self.tree.as_ref().map_or(0, |t| t.size() as u64 * TREE_BYTES_PER_POINT);
         (self.photons.len() * std::mem::size_of::<Photon>()) as u64 + tree
     }
 

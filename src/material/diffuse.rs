@@ -41,11 +41,7 @@ mod tests {
     use super::super::*;
 
     #[test]
-    fn sampling_matches_eval_and_pdf_and_is_reciprocal() {
-        let m = Material::Diffuse(Diffuse { albedo: Rgb::new(0.2, 0.5, 0.9) });
-        let n = Vec3::new(0.3, 0.4, 0.866).normalize();
-        let sh = Shading { n, ng: n };
-        check_sample_consistency(&m, &sh);
-        check_reciprocity(&m, &sh);
+    fn sampling_pdf_reciprocity_and_energy() {
+        check_all(&Material::Diffuse(Diffuse { albedo: Rgb::new(0.2, 0.5, 0.9) }), (20, 40));
     }
 }

@@ -74,3 +74,57 @@ impl Subsurface {
         Some(BsdfSample { wi, weight: self.dipole.total(), pdf, delta: false, radiance_scale: 1.0 })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bssrdf::dipole::preset;
+    use crate::sampling::{Pass, Rng};
+
+    fn marble() -> Subsurface {
+        let (_, s, a) = preset("marble").unwrap();
+        Subsurface { dipole: DipoleRgb::new(*s, *a, 1.3, 1.0).unwrap(), eta: 1.3, max_error: 0.05 }
+    }
+
+    #[test]
+    fn camera_rays_see_the_fresnel_reflection_only() {
+        let m = marble();
+        let sh = Shading { n: Vec3::Z, ng: Vec3::Z };
+        let wo = Vec3::new(0.6, 0.0, 0.8);
+        let s = m.sample(&sh, wo, Vec2::splat(0.5), 0.99, false).unwrap();
+        assert!(s.delta && (s.wi - Vec3::new(-0.6, 0.0, 0.8)).length() < 1e-6);
+        assert!((s.weight.x - m.reflectance(0.8)).abs() < 1e-7);
+        // Normal incidence: F(0) = ((eta - 1) / (eta + 1))^2.
+        assert!((m.reflectance(1.0) - (0.3f32 / 2.3).powi(2)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn photons_reflect_with_probability_f_and_leave_with_the_total_reflectance() {
+        let m = marble();
+        let sh = Shading { n: Vec3::Z, ng: Vec3::Z };
+        let wo = Vec3::new(0.8, 0.0, 0.6);
+        let f = f64::from(m.reflectance(0.6));
+        let mut rng = Rng::new(4, Pass::Test, 0, 0);
+        let n = 100_000;
+        let (mut reflected, mut flux) = (0u32, Rgb::ZERO);
+        for _ in 0..n {
+            let s = m.sample(&sh, wo, rng.vec2(), rng.f32(), true).unwrap();
+            if s.delta {
+                reflected += 1;
+                flux += s.weight;
+            } else {
+                assert!(s.wi.z > 0.0);
+                flux += s.weight;
+            }
+        }
+        // The reflected fraction is binomial(n, F): within 5 standard errors.
+        let frac = f64::from(reflected) / f64::from(n);
+        assert!((frac - f).abs() < 5.0 * (f * (1.0 - f) / f64::from(n)).sqrt(), "{frac} vs {f}");
+        // Mean flux out: F + (1 - F) R_d per channel; each photon carries 1
+        // or R_d, so the spread is (1 - R_d) times the binomial's.
+        let expect = Rgb::splat(f as f32) + m.dipole.total() * (1.0 - f as f32);
+        let got = flux / n as f32;
+        let spread = (1.0 - m.dipole.total().min_element()) * (f * (1.0 - f) / f64::from(n)).sqrt() as f32;
+        assert!(((got - expect).abs().max_element()) < 5.0 * spread + 1e-5, "{got} vs {expect}");
+    }
+}

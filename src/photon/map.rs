@@ -118,11 +118,12 @@ impl PhotonMap {
     pub fn build(mut photons: Vec<Photon>, emitted: u64) -> Self {
         let start = std::time::Instant::now();
         let points: Vec<Vec3> = photons.iter().map(Photon::pos).collect();
-        let keys = morton_keys(&points);
-        let mut order: Vec<u32> = (0..photons.len() as u32).collect();
-        // Stable: equal keys keep their (deterministic) pass order.
-        order.par_sort_by_key(|&i| keys[i as usize]);
-        photons = order.iter().map(|&i| photons[i as usize]).collect();
+        // (key, index) pairs are unique, so an unstable sort is still
+        // deterministic (equal keys keep their pass order), and sorting the
+        // pairs themselves avoids chasing the keys through memory.
+        let mut order: Vec<(u64, u32)> = morton_keys(&points).into_iter().zip(0..).collect();
+        order.par_sort_unstable();
+        photons = order.iter().map(|&(_, i)| photons[i as usize]).collect();
         let coords: Vec<[f32; 3]> = photons.iter().map(|p| p.position).collect();
         // new_from_slice fails only past 2^32 points, which the scene
         // validation rules out; an empty map has no tree.

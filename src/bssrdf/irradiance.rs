@@ -18,8 +18,7 @@ use crate::color::{Rgb, luminance};
 use crate::material::{Shading, Subsurface};
 use crate::math::{Vec2, Vec3};
 use crate::photon::{EstimateParams, Neighbor, PhotonMap};
-use crate::sampling::uniform_triangle;
-use crate::sampling::{Pass, Rng};
+use crate::sampling::{Pass, Rng, uniform_triangle};
 use crate::scene::{Hit, Scene};
 use crate::shape::{Geometry, SurfacePoint};
 use rayon::prelude::*;
@@ -65,7 +64,7 @@ pub fn spread_points(scene: &Scene, material: u32, spacing: f64, seed: u64) -> V
     let mut out = Vec::new();
     for &i in &shapes {
         let mut rng = Rng::new(seed, Pass::Subsurface, i as u64, 0);
-        let mut push = |sp: SurfacePoint, area: f32| out.push((hit_at(scene, i, sp), area));
+        let mut push = |sp: SurfacePoint, b: Option<Vec2>, area: f32| out.push((hit_at(scene, i, sp, b), area));
         match &scene.geometry[i] {
             Geometry::Quad(q) => {
                 let (nu, nv) = (cells(q.u.length(), s), cells(q.v.length(), s));
@@ -73,7 +72,7 @@ pub fn spread_points(scene: &Scene, material: u32, spacing: f64, seed: u64) -> V
                 for a in 0..nu {
                     for b in 0..nv {
                         let st = Vec2::new((a as f32 + rng.f32()) / nu as f32, (b as f32 + rng.f32()) / nv as f32);
-                        push(SurfacePoint { p: q.point(st), n: q.normal, index: 0 }, area);
+                        push(SurfacePoint { p: q.point(st), n: q.normal, index: 0 }, None, area);
                     }
                 }
             }
@@ -86,7 +85,7 @@ pub fn spread_points(scene: &Scene, material: u32, spacing: f64, seed: u64) -> V
                         let phi = 2.0 * PI * (b as f32 + rng.f32()) / nphi as f32;
                         let r = (1.0 - z * z).max(0.0).sqrt();
                         let n = Vec3::new(r * phi.cos(), r * phi.sin(), z);
-                        push(SurfacePoint { p: sph.center + sph.radius * n, n, index: 0 }, area);
+                        push(SurfacePoint { p: sph.center + sph.radius * n, n, index: 0 }, None, area);
                     }
                 }
             }
@@ -98,7 +97,7 @@ pub fn spread_points(scene: &Scene, material: u32, spacing: f64, seed: u64) -> V
                     for _ in 0..n {
                         let b = uniform_triangle(rng.vec2());
                         let p = tri.v0 + b.x * tri.e1 + b.y * tri.e2;
-                        push(SurfacePoint { p, n: tri.cross().normalize(), index: t as u32 }, s * s);
+                        push(SurfacePoint { p, n: tri.cross().normalize(), index: t as u32 }, Some(b), s * s);
                     }
                 }
             }
@@ -112,13 +111,11 @@ fn cells(length: f32, s: f32) -> usize {
     ((length / s).ceil() as usize).max(1)
 }
 
-/// A surface point of shape `i` as a hit, with its interpolated normal.
-fn hit_at(scene: &Scene, i: usize, sp: SurfacePoint) -> Hit {
-    let normal = match &scene.geometry[i] {
-        Geometry::Mesh(m) => {
-            let t = m.triangle(sp.index as usize);
-            m.shading_normal(sp.index as usize, barycentrics(sp.p, &t)).unwrap_or(sp.n)
-        }
+/// A surface point of shape `i` as a hit, with the normal interpolated at
+/// barycentrics `b` on a mesh triangle.
+fn hit_at(scene: &Scene, i: usize, sp: SurfacePoint, b: Option<Vec2>) -> Hit {
+    let normal = match (&scene.geometry[i], b) {
+        (Geometry::Mesh(m), Some(b)) => m.shading_normal(sp.index as usize, b).unwrap_or(sp.n),
         _ => sp.n,
     };
     let n = if normal.dot(sp.n) >= 0.0 { normal } else { sp.n };
@@ -130,18 +127,6 @@ fn hit_at(scene: &Scene, i: usize, sp: SurfacePoint) -> Hit {
         shape: i as u32,
         prim: scene.accel().slot_of(i as u32, sp.index),
     }
-}
-
-/// Barycentric coordinates (of v1, v2) of `p` on triangle `t`.
-fn barycentrics(p: Vec3, t: &crate::shape::Triangle) -> Vec2 {
-    let (d, e1, e2) = (p - t.v0, t.e1, t.e2);
-    let (a, b, c) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
-    let (x, y) = (d.dot(e1), d.dot(e2));
-    let den = a * c - b * b;
-    if den.abs() < 1e-30 {
-        return Vec2::ZERO;
-    }
-    Vec2::new((c * x - b * y) / den, (a * y - b * x) / den)
 }
 
 /// Fresnel-weighted irradiance at `hit` (see the module doc).
@@ -261,10 +246,8 @@ impl Octree {
                 continue;
             }
             for c in node.first..node.first + node.count {
-                if top < stack.len() {
-                    stack[top] = c;
-                    top += 1;
-                }
+                stack[top] = c;
+                top += 1;
             }
         }
         sum

@@ -196,7 +196,6 @@ impl Material {
 #[cfg(test)]
 pub(crate) mod test_support {
     //! Checks every model's tests share.
-    #![allow(dead_code)]
     use super::*;
     use crate::sampling::{Pass, Rng, uniform_sphere};
 

@@ -11,7 +11,7 @@ use photon_render::color::Rgb;
 use photon_render::math::Vec3;
 use photon_render::photon::{EstimateParams, Neighbors, Photon, PhotonMap};
 use photon_render::sampling::{Pass, Rng, uniform_sphere};
-use photon_render::scene::Filter;
+use photon_render::settings::Filter;
 use rayon::prelude::*;
 use std::time::Duration;
 

@@ -26,10 +26,13 @@ fn status_kb(field: &str) -> u64 {
 
 fn child(global: u64, caustic: u64) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-caustics.toml");
-    let scene = load(&path, &Overrides::default()).expect("scene");
+    let loaded = load(&path, &Overrides::default()).expect("scene");
+    let (scene, settings) = (&loaded.scene, &loaded.settings);
     let (rss0, peak0) = (status_kb("VmRSS:"), status_kb("VmHWM:"));
     let start = std::time::Instant::now();
-    let maps = photon_pass(&scene, global, caustic, PhotonPassOptions::for_scene(&scene), &|_| {}).expect("pass");
+    let maps =
+        photon_pass(scene, settings, global, caustic, PhotonPassOptions::for_settings(&settings.photons), &|_| {})
+            .expect("pass");
     let seconds = start.elapsed().as_secs_f64();
     let (rss1, peak1) = (status_kb("VmRSS:"), status_kb("VmHWM:"));
     let stored = (maps.global.len() + maps.caustic.len()) as f64;

@@ -7,20 +7,23 @@
 //!   tracer of the smallpt scene written here as the baseline.
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
-use photon_render::accel::{Accel, Prim, PrimGeom};
-use photon_render::integrator::{RayCount, path};
+use photon_render::accel::Accel;
+use photon_render::integrator::irradiance_cache::IrradianceCache;
+use photon_render::integrator::path::PathTracer;
+use photon_render::integrator::photon::PhotonIntegrator;
+use photon_render::integrator::{Integrator, Quiet, RayCount};
 use photon_render::math::{Ray, Vec2, Vec3};
 use photon_render::photon::EstimateParams;
 use photon_render::photon::{PhotonPassOptions, photon_pass};
-use photon_render::render::render;
+use photon_render::render::render_prepared;
 use photon_render::sampler::Sampler;
 use photon_render::sampling::{Pass, Rng, uniform_sphere};
-use photon_render::scene::{Overrides, Scene, load};
+use photon_render::scene::{Loaded, Overrides, load};
 use photon_render::shape::Geometry;
 use std::hint::black_box;
 use std::path::Path;
 
-fn scene(name: &str) -> Scene {
+fn scene(name: &str) -> Loaded {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name);
     load(&path, &Overrides::default()).unwrap()
 }
@@ -40,15 +43,13 @@ fn closest_hit(c: &mut Criterion) {
     let mut g = c.benchmark_group("closest_hit");
     // The bunny mesh alone: our accelerator (BVH4 over obvhs's BVH2, affine
     // triangle test) beside obvhs's CWBVH with its own triangle test.
-    let s = scene("bunny.toml");
+    let s = scene("bunny.toml").scene;
     let Geometry::Mesh(mesh) = &s.geometry[0] else { panic!("bunny.toml: shape 0 is the bunny") };
-    let prims: Vec<Prim> = (0..mesh.triangles.len())
-        .map(|i| Prim { geom: PrimGeom::Triangle(mesh.triangle(i)), shape: 0, index: i as u32 })
-        .collect();
+
     let (lo, hi) = mesh.positions.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(l, h), p| (l.min(*p), h.max(*p)));
     let rays = random_rays_in(lo, hi, 100_000, 2);
     g.throughput(Throughput::Elements(rays.len() as u64));
-    let accel = Accel::build(&prims);
+    let accel = Accel::build(&[Geometry::Mesh(mesh.clone())]);
     g.bench_function("bunny", |b| b.iter(|| rays.iter().filter(|r| accel.intersect(black_box(r)).is_some()).count()));
     let tris: Vec<obvhs::triangle::Triangle> = (0..mesh.triangles.len())
         .map(|i| {
@@ -73,7 +74,7 @@ fn closest_hit(c: &mut Criterion) {
                 .count()
         });
     });
-    let s = scene("cornell-box.toml");
+    let s = scene("cornell-box.toml").scene;
     let rays = random_rays_in(s.bounds.0, s.bounds.1, 100_000, 1);
     g.bench_function("cornell-box", |b| {
         b.iter(|| rays.iter().filter(|r| s.accel().intersect(black_box(r)).is_some()).count())
@@ -85,7 +86,8 @@ fn path_samples(c: &mut Criterion) {
     let mut g = c.benchmark_group("path_samples");
     g.sample_size(10);
     for name in ["cornell-box.toml", "smallpt.toml"] {
-        let s = scene(name);
+        let Loaded { scene: s, settings } = scene(name);
+        let tracer = PathTracer { settings };
         let n = 20_000u64;
         g.throughput(Throughput::Elements(n));
         g.bench_function(name.trim_end_matches(".toml"), |b| {
@@ -95,10 +97,10 @@ fn path_samples(c: &mut Criterion) {
                     let mut rays = RayCount::default();
                     let mut sum = Vec3::ZERO;
                     for i in 0..n {
-                        let mut sampler = Sampler::new(s.render.sampler, 0, Pass::Camera as u64, i, 0);
+                        let mut sampler = Sampler::new(tracer.settings.sampling.sampler, 0, Pass::Camera as u64, i, 0);
                         let u = sampler.get_2d();
-                        let film = Vec2::new(u.x * s.render.width as f32, u.y * s.render.height as f32);
-                        sum += path::radiance(&s, s.camera.ray(film, sampler.get_2d()), &mut sampler, &mut rays);
+                        let film = Vec2::new(u.x * s.image.width as f32, u.y * s.image.height as f32);
+                        sum += tracer.radiance(&s, s.camera.ray(film, sampler.get_2d()), &mut sampler, &mut rays);
                     }
                     sum
                 },
@@ -269,47 +271,56 @@ mod baseline {
 /// without precomputed irradiance.
 fn photon_integrator(c: &mut Criterion) {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-    let s = scene("cornell-caustics.toml");
+    let Loaded { scene: s, settings } = scene("cornell-caustics.toml");
+    let (global, caustic) = (settings.photons.global, settings.photons.caustic);
     let mut g = c.benchmark_group("photon");
     g.sample_size(10);
-    let options = PhotonPassOptions::for_scene(&s);
+    let options = PhotonPassOptions::for_settings(&settings.photons);
     let stored = {
-        let m = pool.install(|| photon_pass(&s, s.photons.global, s.photons.caustic, options, &|_| {})).unwrap();
+        let m = pool.install(|| photon_pass(&s, &settings, global, caustic, options, &|_| {})).unwrap();
         (m.global.len() + m.caustic.len()) as u64
     };
     g.throughput(Throughput::Elements(stored));
     g.bench_function("photon-pass/cornell-caustics/2-threads", |b| {
-        b.iter(|| {
-            pool.install(|| photon_pass(&s, s.photons.global, s.photons.caustic, options, &|_| {}))
-                .unwrap()
-                .global
-                .len()
-        });
+        b.iter(|| pool.install(|| photon_pass(&s, &settings, global, caustic, options, &|_| {})).unwrap().global.len());
     });
     // Tracing and map building alone, without the irradiance precomputation.
     let trace_only = PhotonPassOptions { precompute_irradiance: None, ..options };
     g.bench_function("photon-pass/cornell-caustics/2-threads/no-precompute", |b| {
         b.iter(|| {
-            pool.install(|| photon_pass(&s, s.photons.global, s.photons.caustic, trace_only, &|_| {}))
-                .unwrap()
-                .global
-                .len()
+            pool.install(|| photon_pass(&s, &settings, global, caustic, trace_only, &|_| {})).unwrap().global.len()
         });
     });
     let small = Overrides { width: Some(64), height: Some(64), ..Overrides::default() };
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-caustics.toml");
-    let s = load(&path, &small).unwrap();
-    g.throughput(Throughput::Elements(u64::from(64 * 64 * s.render.spp)));
+    let Loaded { scene: s, settings } = load(&path, &small).unwrap();
+    g.throughput(Throughput::Elements(u64::from(64 * 64 * settings.sampling.spp)));
     for precompute in [true, false] {
-        let opts =
-            PhotonPassOptions { precompute_irradiance: precompute.then(|| EstimateParams::of(&s.photons)), ..options };
-        let maps = pool.install(|| photon_pass(&s, s.photons.global, s.photons.caustic, opts, &|_| {})).unwrap();
+        let opts = PhotonPassOptions {
+            precompute_irradiance: precompute.then(|| EstimateParams::of(&settings.photons)),
+            ..options
+        };
+        let mut pi = PhotonIntegrator::new(settings.clone());
+        pi.data.maps = pool.install(|| photon_pass(&s, &settings, global, caustic, opts, &|_| {})).unwrap();
+        let mut integrator = Integrator::Photon(Box::new(pi));
         let name = if precompute {
             "gather/cornell-caustics/precomputed-irradiance"
         } else {
             "gather/cornell-caustics/full-estimates"
         };
-        g.bench_function(name, |b| b.iter(|| pool.install(|| render(&s, &maps, &|_| {})).unwrap().stats.rays.total));
+        // Each iteration builds the irradiance cache and renders, as a
+        // render after its photon pass does.
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                pool.install(|| {
+                    if let Integrator::Photon(p) = &mut integrator {
+                        p.cache = None;
+                        p.cache = Some(IrradianceCache::build(&s, &p.data).unwrap());
+                    }
+                    render_prepared(&s, &integrator, &Quiet).unwrap().stats.rays.total
+                })
+            });
+        });
     }
     g.finish();
 }

@@ -5,7 +5,9 @@
 //! every point, so the speed-up comes from one run.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use photon_render::bssrdf::irradiance::{Octree, SamplePoint, irradiance_at, spread_points};
+use photon_render::bssrdf::irradiance::irradiance_at;
+use photon_render::bssrdf::octree::{Octree, SamplePoint};
+use photon_render::bssrdf::points::spread_points;
 use photon_render::photon::EstimateParams;
 use photon_render::photon::{PhotonPassOptions, photon_pass};
 use photon_render::sampling::{Pass, Rng};
@@ -15,20 +17,21 @@ use std::path::Path;
 
 fn subsurface(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/marble-bunny.toml");
-    let scene = load(&path, &Overrides::default()).unwrap();
+    let loaded = load(&path, &Overrides::default()).unwrap();
+    let (scene, settings) = (&loaded.scene, &loaded.settings);
     let material = scene.materials.iter().position(|m| m.subsurface().is_some()).unwrap();
     let ss = scene.materials[material].subsurface().unwrap().clone();
     let spacing = ss.dipole.shortest_mean_free_path();
-    let maps = photon_pass(&scene, scene.photons.global, 0, PhotonPassOptions::default(), &|_| {}).unwrap();
-    let params = EstimateParams::of(&scene.photons);
-    let spread = spread_points(&scene, material as u32, spacing, 0);
+    let maps = photon_pass(scene, settings, settings.photons.global, 0, PhotonPassOptions::default(), &|_| {}).unwrap();
+    let params = EstimateParams::of(&settings.photons);
+    let spread = spread_points(scene, material as u32, spacing, 0);
     eprintln!("marble-bunny: {} sample points, spacing {spacing:.3e} units", spread.len());
 
     let mut g = c.benchmark_group("subsurface");
     g.sample_size(10);
     g.throughput(Throughput::Elements(spread.len() as u64));
     g.bench_function("spread-points/marble-bunny", |b| {
-        b.iter(|| spread_points(&scene, material as u32, spacing, 0).len());
+        b.iter(|| spread_points(scene, material as u32, spacing, 0).len());
     });
     let sub: Vec<_> = spread.iter().step_by(64).collect();
     g.throughput(Throughput::Elements(sub.len() as u64));
@@ -37,7 +40,7 @@ fn subsurface(c: &mut Criterion) {
             let mut scratch = photon_render::photon::Neighbors::default();
             let mut rng = Rng::new(0, Pass::Test, 0, 0);
             sub.iter()
-                .map(|(h, _)| irradiance_at(&scene, &maps.global, &ss, h, &params, &mut rng, &mut scratch).x)
+                .map(|(h, _)| irradiance_at(scene, &maps.global, &ss, h, &params, &mut rng, &mut scratch).x)
                 .sum::<f32>()
         });
     });
@@ -48,7 +51,7 @@ fn subsurface(c: &mut Criterion) {
         .map(|(h, a)| SamplePoint {
             p: h.p,
             area: *a,
-            e: irradiance_at(&scene, &maps.global, &ss, h, &params, &mut rng, &mut scratch),
+            e: irradiance_at(scene, &maps.global, &ss, h, &params, &mut rng, &mut scratch),
         })
         .collect();
     g.throughput(Throughput::Elements(points.len() as u64));

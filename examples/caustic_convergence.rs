@@ -15,40 +15,34 @@
 //! tracer runs at 1, 2, 4, ... spp, the photon integrator at its defaults
 //! with 1, 2, 4, 8, 16 spp; each row is one full run, photon pass included.
 
-use photon_render::film::Film;
 use photon_render::math::{Ray, Vec2, Vec3};
-use photon_render::photon::{PhotonMaps, PhotonPassOptions, photon_pass};
-use photon_render::render::render;
-use photon_render::scene::{IntegratorKind, Overrides, Scene, load};
+use photon_render::photon::{PhotonPassOptions, photon_pass};
+use photon_render::raster::Image;
+use photon_render::render::render_scene;
+use photon_render::scene::{Loaded, Overrides, load};
 use std::path::Path;
 use std::time::Instant;
 
-fn scene(o: Overrides) -> Scene {
+fn scene(o: Overrides) -> Loaded {
     load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-caustics.toml"), &o).unwrap()
 }
 
-/// Render with the scene's integrator (photon pass included); seconds and film.
-fn timed(s: &Scene) -> (f64, Film) {
+/// Render as the file says (photon pass included); seconds and image.
+fn timed(s: &Loaded) -> (f64, Image) {
     let t = Instant::now();
-    let maps = if s.render.integrator == IntegratorKind::Photon {
-        photon_pass(s, s.photons.global, s.photons.caustic, PhotonPassOptions::for_scene(s), &|_| {})
-            .unwrap_or_else(|e| panic!("{e}"))
-    } else {
-        PhotonMaps::default()
-    };
-    let film = render(s, &maps, &|_| {}).unwrap().film;
-    (t.elapsed().as_secs_f64(), film)
+    let image = render_scene(&s.scene, &s.settings).unwrap_or_else(|e| panic!("{e}")).image;
+    (t.elapsed().as_secs_f64(), image)
 }
 
-fn value(f: &Film, i: usize) -> f64 {
+fn value(f: &Image, i: usize) -> f64 {
     f64::from(f.pixels[i].x + f.pixels[i].y + f.pixels[i].z)
 }
 
 /// The reference: two independent halves, their mean, and the mean over
 /// the region of the mean's per-pixel variance.
 struct Reference {
-    a: Film,
-    b: Film,
+    a: Image,
+    b: Image,
     region: Vec<usize>,
 }
 
@@ -68,7 +62,7 @@ impl Reference {
 
     /// Relative RMS error of `f` over the region's pixels, the reference's
     /// own noise removed; and the relative error of the region's mean.
-    fn error(&self, f: &Film) -> (f64, f64) {
+    fn error(&self, f: &Image) -> (f64, f64) {
         let n = self.region.len() as f64;
         let mse = self.region.iter().map(|&i| (value(f, i) - self.at(i)).powi(2)).sum::<f64>() / n;
         let mean = self.region.iter().map(|&i| value(f, i)).sum::<f64>() / n;
@@ -78,9 +72,10 @@ impl Reference {
 
 fn main() {
     let ref_spp: u32 = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(2048);
-    let base = scene(Overrides::default());
+    let Loaded { scene: base, settings } = scene(Overrides::default());
     // The caustic's centre: flux-weighted mean of caustic photons on the floor.
-    let maps = photon_pass(&base, 0, 200_000, PhotonPassOptions::default(), &|_| {}).unwrap_or_else(|e| panic!("{e}"));
+    let maps = photon_pass(&base, &settings, 0, 200_000, PhotonPassOptions::default(), &|_| {})
+        .unwrap_or_else(|e| panic!("{e}"));
     let (mut c, mut wsum) = (Vec3::ZERO, 0.0);
     for p in maps.caustic.photons() {
         let (pos, w) = (p.pos(), p.flux().x);
@@ -90,7 +85,7 @@ fn main() {
         }
     }
     let center = c / wsum;
-    let (w, h) = (base.render.width, base.render.height);
+    let (w, h) = (base.image.width, base.image.height);
     let region: Vec<usize> = (0..w * h)
         .filter(|&i| {
             let film = Vec2::new((i % w) as f32 + 0.5, (i / w) as f32 + 0.5);

@@ -44,9 +44,11 @@ fn main() {
                     seed: Some(seed),
                     ..Overrides::default()
                 };
-                let scene = load(path, &o).unwrap_or_else(|e| panic!("{e}"));
-                let film = photon_render::render::render_scene(&scene).unwrap_or_else(|e| panic!("{e}")).film;
-                clamped_mean_luminance(&film, 1.0)
+                let loaded = load(path, &o).unwrap_or_else(|e| panic!("{e}"));
+                let image = photon_render::render::render_scene(&loaded.scene, &loaded.settings)
+                    .unwrap_or_else(|e| panic!("{e}"))
+                    .image;
+                clamped_mean_luminance(&image, 1.0)
             })
             .collect();
         let n = means.len() as f64;

@@ -8,7 +8,7 @@
 
 use crate::color::Rgb;
 use crate::error::{Error, Result};
-use crate::film::Film;
+use crate::raster::Image;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -43,7 +43,7 @@ fn extension(path: &Path) -> Option<String> {
 ///
 /// # Errors
 /// Unknown extension, encoding failure, or the file cannot be written.
-pub fn write(film: &Film, path: &Path, exposure: f32) -> Result<()> {
+pub fn write(film: &Image, path: &Path, exposure: f32) -> Result<()> {
     let bytes = match Format::of(path)? {
         Format::Png => encode_png(film.width, film.height, film.to_srgb8(exposure), path)?,
         Format::Exr => encode_exr(film, path)?,
@@ -51,7 +51,7 @@ pub fn write(film: &Film, path: &Path, exposure: f32) -> Result<()> {
     write_atomically(path, &bytes)
 }
 
-fn encode_exr(film: &Film, path: &Path) -> Result<Vec<u8>> {
+fn encode_exr(film: &Image, path: &Path) -> Result<Vec<u8>> {
     use exr::prelude::{Image, SpecificChannels, WritableImage};
     let (w, h) = (film.width as usize, film.height as usize);
     let channels = SpecificChannels::rgb(|pos: exr::math::Vec2<usize>| {
@@ -82,7 +82,7 @@ pub fn encode_png(width: u32, height: u32, rgb: Vec<u8>, path: &Path) -> Result<
 ///
 /// # Errors
 /// The file is missing, of an unknown kind, or malformed.
-pub fn read(path: &Path) -> Result<Film> {
+pub fn read(path: &Path) -> Result<Image> {
     let fail = |msg: String| Error::Input { path: path.to_path_buf(), msg };
     let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read ({e})")))?;
     match extension(path).as_deref() {
@@ -95,17 +95,17 @@ pub fn read(path: &Path) -> Result<Film> {
 
 /// A film of `w` x `h` from pixels given row by row from the top, refusing
 /// sizes the renderer would not allocate.
-fn film_from(w: usize, h: usize, pixels: Vec<Rgb>) -> std::result::Result<Film, String> {
+fn film_from(w: usize, h: usize, pixels: Vec<Rgb>) -> std::result::Result<Image, String> {
     let (w32, h32) = (u32::try_from(w), u32::try_from(h));
     match (w32, h32) {
         (Ok(w), Ok(h)) if w > 0 && h > 0 && pixels.len() == w as usize * h as usize => {
-            Ok(Film { width: w, height: h, pixels })
+            Ok(Image { width: w, height: h, pixels })
         }
         _ => Err(format!("unusable image size {w} x {h}")),
     }
 }
 
-fn decode_exr(bytes: &[u8]) -> std::result::Result<Film, String> {
+fn decode_exr(bytes: &[u8]) -> std::result::Result<Image, String> {
     use exr::prelude::ReadChannels;
     use exr::prelude::ReadLayers;
     let image = exr::prelude::read()
@@ -128,7 +128,7 @@ fn decode_exr(bytes: &[u8]) -> std::result::Result<Film, String> {
 /// Portable Float Map: "PF" (RGB) or "Pf" (grey), width and height, a
 /// scale whose sign gives the byte order (negative: little-endian), then
 /// rows of f32 from the bottom up.
-fn decode_pfm(bytes: &[u8]) -> std::result::Result<Film, String> {
+fn decode_pfm(bytes: &[u8]) -> std::result::Result<Image, String> {
     let mut fields = Vec::new();
     let mut pos = 0;
     while fields.len() < 4 {
@@ -173,7 +173,7 @@ fn decode_pfm(bytes: &[u8]) -> std::result::Result<Film, String> {
     film_from(w, h, pixels)
 }
 
-fn decode_png(bytes: &[u8]) -> std::result::Result<Film, String> {
+fn decode_png(bytes: &[u8]) -> std::result::Result<Image, String> {
     let img = image::load_from_memory_with_format(bytes, image::ImageFormat::Png)
         .map_err(|e| format!("not a readable PNG file ({e})"))?
         .to_rgb8();
@@ -239,14 +239,14 @@ mod tests {
     #[test]
     fn png_and_exr_round_trip() {
         let dir = tempfile::tempdir().unwrap();
-        let mut film = Film::new(3, 2).unwrap();
+        let mut film = Image::new(3, 2).unwrap();
         film.pixels[4] = Rgb::new(0.25, 0.5, 2.0);
         let png = dir.path().join("a.png");
-        film.write(&png, 0.0).unwrap();
+        write(&film, &png, 0.0).unwrap();
         let back = image::open(&png).unwrap().to_rgb8();
         assert_eq!(back.get_pixel(1, 1).0, [to_srgb8(0.25), to_srgb8(0.5), 255]);
         let exr_path = dir.path().join("a.exr");
-        film.write(&exr_path, 0.0).unwrap();
+        write(&film, &exr_path, 0.0).unwrap();
         assert_eq!(read(&exr_path).unwrap(), film);
         // PNG reads back within 8-bit sRGB quantisation (clamped at 1).
         let p = read(&png).unwrap().pixels[4];

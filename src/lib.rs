@@ -1,9 +1,12 @@
 //! photon-render: a physically based renderer built around photon mapping.
 //!
 //! Data flows one way: a scene file is parsed and validated into a
-//! [`scene::Scene`] (shapes and BVH, materials, lights, camera); integrators
-//! render it into a [`film::Film`], which is written as PNG or EXR. The path
-//! tracer in [`integrator::path`] is the unbiased reference.
+//! [`scene::Scene`] (shapes and BVH, materials, lights, camera) and the
+//! [`settings::Settings`] of its integrator; [`render::render`] runs the
+//! integrator in passes into a [`film::Film`], which resolves to a
+//! [`raster::Image`] written as PNG or EXR. The path tracer in
+//! [`integrator::path`] is the unbiased reference. docs/architecture.md
+//! draws the layers and which module may import which.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
@@ -16,17 +19,20 @@ pub mod film;
 pub mod imagefile;
 pub mod integrator;
 pub mod light;
+pub mod lightpath;
 pub mod material;
 pub mod math;
 pub mod metrics;
 pub mod photon;
 pub mod pixel_filter;
+pub mod raster;
 pub mod render;
 pub mod report;
 pub mod sampler;
 pub mod sampling;
 pub mod scene;
 pub mod sequence;
+pub mod settings;
 pub mod shape;
 pub mod sheet;
 

@@ -20,7 +20,7 @@
 
 use crate::color::luminance;
 use crate::error::{Error, Result};
-use crate::film::Film;
+use crate::raster::Image;
 use serde::Serialize;
 
 /// Block edge, in pixels.
@@ -84,7 +84,7 @@ pub struct Errors {
 }
 
 /// Luminance of every pixel, in f64.
-fn luminances(f: &Film) -> Vec<f64> {
+fn luminances(f: &Image) -> Vec<f64> {
     f.pixels.iter().map(|p| f64::from(luminance(*p))).collect()
 }
 
@@ -95,7 +95,7 @@ fn mean(v: impl Iterator<Item = f64>) -> f64 {
 
 /// Mean luminance of each 8 x 8 block, row by row.
 #[must_use]
-pub fn block_means(f: &Film) -> Vec<f64> {
+pub fn block_means(f: &Image) -> Vec<f64> {
     let y = luminances(f);
     let w = f.width as usize;
     let mut out = Vec::new();
@@ -117,7 +117,7 @@ pub fn block_means(f: &Film) -> Vec<f64> {
 ///
 /// # Errors
 /// The sizes differ, or the region does not lie inside the image.
-pub fn compare(image: &Film, reference: &Film, region: Option<Region>, light_threshold: f64) -> Result<Errors> {
+pub fn compare(image: &Image, reference: &Image, region: Option<Region>, light_threshold: f64) -> Result<Errors> {
     if (image.width, image.height) != (reference.width, reference.height) {
         return Err(Error::Usage(format!(
             "the images differ in size: {} x {} against the reference's {} x {}",
@@ -172,7 +172,7 @@ pub fn compare(image: &Film, reference: &Film, region: Option<Region>, light_thr
 /// pixels that see a light counted as `cap`, so that a few samples more or
 /// less landing on a small bright light do not swing it.
 #[must_use]
-pub fn clamped_mean_luminance(f: &Film, cap: f64) -> f64 {
+pub fn clamped_mean_luminance(f: &Image, cap: f64) -> f64 {
     mean(luminances(f).into_iter().map(|y| y.min(cap)))
 }
 
@@ -186,8 +186,8 @@ mod tests {
     use super::*;
     use crate::color::Rgb;
 
-    fn film(w: u32, h: u32, f: impl Fn(u32, u32) -> f32) -> Film {
-        let mut film = Film::new(w, h).unwrap();
+    fn film(w: u32, h: u32, f: impl Fn(u32, u32) -> f32) -> Image {
+        let mut film = Image::new(w, h).unwrap();
         for y in 0..h {
             for x in 0..w {
                 film.pixels[(y * w + x) as usize] = Rgb::splat(f(x, y));

@@ -154,9 +154,80 @@ pub fn power_heuristic(a: f32, b: f32) -> f32 {
     if a2 + b2 == 0.0 { 0.0 } else { a2 / (a2 + b2) }
 }
 
+/// A discrete distribution over indices 0..n in proportion to weights
+/// (lights by power, say): a cumulative table searched by binary search.
+#[derive(Debug, Clone, Default)]
+pub struct Discrete {
+    /// Normalised running sums, the last exactly 1; empty when the
+    /// weights sum to zero.
+    cdf: Vec<f32>,
+}
+
+impl Discrete {
+    /// The distribution of `weights` (non-negative); summed in f64 so a
+    /// long list of small weights keeps its last entries.
+    #[must_use]
+    pub fn new(weights: impl IntoIterator<Item = f64>) -> Self {
+        let weights: Vec<f64> = weights.into_iter().collect();
+        let total: f64 = weights.iter().sum();
+        if total <= 0.0 {
+            return Discrete::default();
+        }
+        let mut acc = 0.0f64;
+        let mut cdf: Vec<f32> = weights
+            .iter()
+            .map(|&x| {
+                acc += x;
+                (acc / total) as f32
+            })
+            .collect();
+        if let Some(last) = cdf.last_mut() {
+            *last = 1.0;
+        }
+        Discrete { cdf }
+    }
+
+    /// Whether every weight is zero (nothing can be drawn).
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.cdf.is_empty()
+    }
+
+    /// The index `u` in [0, 1) selects, with its probability.
+    #[must_use]
+    pub fn sample(&self, u: f32) -> Option<(usize, f32)> {
+        if self.cdf.is_empty() {
+            return None;
+        }
+        let i = self.cdf.partition_point(|&c| c <= u).min(self.cdf.len() - 1);
+        let p = self.prob(i);
+        (p > 0.0).then_some((i, p))
+    }
+
+    /// The probability of index `i`.
+    #[must_use]
+    pub fn prob(&self, i: usize) -> f32 {
+        match self.cdf.get(i) {
+            Some(&c) => c - if i == 0 { 0.0 } else { self.cdf[i - 1] },
+            None => 0.0,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn discrete_draws_in_proportion_to_weights() {
+        let d = Discrete::new([1.0, 0.0, 3.0]);
+        assert_eq!(d.prob(0), 0.25);
+        assert_eq!(d.prob(1), 0.0);
+        assert_eq!(d.sample(0.1), Some((0, 0.25)));
+        assert_eq!(d.sample(0.25), Some((2, 0.75)));
+        assert_eq!(d.sample(0.999_999), Some((2, 0.75)));
+        assert!(Discrete::new([0.0, 0.0]).sample(0.5).is_none());
+    }
 
     #[test]
     fn streams_are_deterministic_and_distinct() {

@@ -28,6 +28,12 @@ pub struct Sphere {
 }
 
 impl Sphere {
+    /// Axis-aligned bounds.
+    #[must_use]
+    pub fn bounds(&self) -> Bounds {
+        (self.center - Vec3::splat(self.radius), self.center + Vec3::splat(self.radius))
+    }
+
     /// The sphere of `center` and `radius` (> 0).
     #[must_use]
     pub fn new(center: DVec3, radius: f64) -> Self {
@@ -137,6 +143,12 @@ pub struct Quad {
 }
 
 impl Quad {
+    /// Axis-aligned bounds.
+    #[must_use]
+    pub fn bounds(&self) -> Bounds {
+        bounds_of_points([self.origin, self.origin + self.u, self.origin + self.v, self.origin + self.u + self.v])
+    }
+
     /// The parallelogram spanned by `u` and `v` at `origin`, or `None` when
     /// its area is zero (or not finite).
     #[must_use]
@@ -185,6 +197,12 @@ pub struct Triangle {
 }
 
 impl Triangle {
+    /// Axis-aligned bounds.
+    #[must_use]
+    pub fn bounds(&self) -> Bounds {
+        bounds_of_points([self.v0, self.v0 + self.e1, self.v0 + self.e2])
+    }
+
     /// From three vertices.
     #[must_use]
     pub fn new(a: Vec3, b: Vec3, c: Vec3) -> Self {
@@ -299,6 +317,23 @@ impl Mesh {
     }
 }
 
+/// An axis-aligned box: its lower and upper corners.
+pub type Bounds = (Vec3, Vec3);
+
+/// The smallest box holding `points` (an empty box, lower corner above
+/// the upper, for none).
+fn bounds_of_points(points: impl IntoIterator<Item = Vec3>) -> Bounds {
+    points
+        .into_iter()
+        .fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), p| (lo.min(p), hi.max(p)))
+}
+
+/// The smallest box holding both.
+#[must_use]
+pub fn union(a: Bounds, b: Bounds) -> Bounds {
+    (a.0.min(b.0), a.1.max(b.1))
+}
+
 /// Any shape's geometry.
 #[derive(Debug, Clone)]
 pub enum Geometry {
@@ -322,6 +357,31 @@ pub struct SurfacePoint {
 }
 
 impl Geometry {
+    /// Axis-aligned bounds.
+    #[must_use]
+    pub fn bounds(&self) -> Bounds {
+        match self {
+            Geometry::Sphere(s) => s.bounds(),
+            Geometry::Quad(q) => q.bounds(),
+            Geometry::Mesh(m) => bounds_of_points(m.positions.iter().copied()),
+        }
+    }
+
+    /// A sphere holding the surface, tight for spheres and quads (their
+    /// centre and half their longer diagonal), about the bounds' centre
+    /// for meshes: (centre, radius).
+    #[must_use]
+    pub fn bounding_sphere(&self) -> (Vec3, f32) {
+        match self {
+            Geometry::Sphere(s) => (s.center, s.radius),
+            Geometry::Quad(q) => (q.origin + 0.5 * (q.u + q.v), 0.5 * (q.u + q.v).length().max((q.u - q.v).length())),
+            Geometry::Mesh(_) => {
+                let (lo, hi) = self.bounds();
+                (0.5 * (lo + hi), 0.5 * (hi - lo).length())
+            }
+        }
+    }
+
     /// Surface area.
     #[must_use]
     pub fn area(&self) -> f32 {

@@ -3,8 +3,8 @@
 //! (no font file needed).
 
 use crate::error::{Error, Result};
-use crate::film::Film;
 use crate::imagefile::{encode_png, write_atomically};
+use crate::raster::Image;
 use std::path::Path;
 
 /// Glyphs of '0'..='9', one row of 5 bits per byte, top to bottom.
@@ -94,7 +94,7 @@ fn text_width(digits: usize) -> u32 {
 ///
 /// # Errors
 /// The sheet is too large, or cannot be allocated, encoded or written.
-pub fn write_sheet(path: &Path, images: &[(&Film, String)], exposure: f32) -> Result<()> {
+pub fn write_sheet(path: &Path, images: &[(&Image, String)], exposure: f32) -> Result<()> {
     let (w, h) = images.first().map_or((1, 1), |(f, _)| (f.width, f.height));
     let (width, height) =
         sheet_size(images.len() as u64, w, h).map_err(|msg| Error::Output { path: path.to_path_buf(), msg })?;
@@ -127,9 +127,9 @@ mod tests {
     #[test]
     fn sheet_holds_every_image_and_its_label() {
         let dir = tempfile::tempdir().unwrap();
-        let mut a = Film::new(20, 10).unwrap();
+        let mut a = Image::new(20, 10).unwrap();
         a.pixels.fill(Rgb::ONE);
-        let b = Film::new(20, 10).unwrap();
+        let b = Image::new(20, 10).unwrap();
         let path = dir.path().join("s-sheet.png");
         write_sheet(&path, &[(&a, "200".into()), (&b, "400".into())], 0.0).unwrap();
         let img = image::open(&path).unwrap().to_rgb8();

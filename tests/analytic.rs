@@ -201,7 +201,7 @@ material = "m"
         photon_render::math::Vec3::new(0.6, 0.7, -0.4).normalize(),
     );
     for bounce in 0..2000 {
-        let hit = s.intersect(&ray).expect("inside a closed sphere every ray hits");
+        let hit = s.scene.intersect(&ray).expect("inside a closed sphere every ray hits");
         let r = (hit.p - center).length();
         assert!((r - 1.7).abs() < 1e-5, "bounce {bounce}: radius {r}");
         let n = hit.shading.n;

@@ -4,7 +4,7 @@
 //! is named in it, and its complete example parses.
 
 mod common;
-use photon_render::scene::{Overrides, build};
+use photon_render::scene::{self, Overrides};
 
 fn doc() -> String {
     std::fs::read_to_string(common::root().join("docs/scene-format.md")).unwrap()
@@ -62,10 +62,10 @@ fn type_tags() -> Vec<String> {
     out
 }
 
-/// The keywords of build.rs's option lists: the `("word", value)` tuples
-/// of every `&[("...` list.
+/// The keywords of the loader's option lists: the `("word", value)`
+/// tuples of every `&[("...` list in build.rs and settings.rs.
 fn keywords() -> Vec<String> {
-    let src = source("src/scene/build.rs");
+    let src = source("src/scene/build.rs") + &source("src/scene/settings.rs");
     let mut out = Vec::new();
     for (i, _) in src.match_indices("&[(\"") {
         let list = &src[i + 2..];
@@ -111,7 +111,7 @@ fn the_complete_example_parses() {
     let block = example.split("```toml\n").nth(1).and_then(|b| b.split("```").next()).expect("a toml block");
     // Placed in scenes/, so that its mesh file resolves to scenes/bunny.obj.
     let path = common::root().join("scenes/example.toml");
-    let scene = build::parse(&path, block, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
+    let scene = scene::parse(&path, block, &Overrides::default()).unwrap_or_else(|e| panic!("{e}")).scene;
     assert_eq!(scene.materials.len(), 6);
     assert_eq!(scene.shapes.len(), 5);
 }

@@ -278,7 +278,7 @@ fn render_tiny(path: &Path, text: &str) {
     };
     let outcome = catch_unwind(AssertUnwindSafe(|| {
         let scene = build::parse(path, text, &o)?;
-        photon_render::render::render_scene(&scene).map(|_| ())
+        photon_render::render::render_scene(&scene.scene, &scene.settings).map(|_| ())
     }));
     assert!(outcome.is_ok(), "rendering panicked on:\n{text}");
 }
@@ -307,7 +307,7 @@ fn mutated_and_random_bytes_never_crash_the_obj_and_merl_readers() {
             }
             let ok = catch_unwind(AssertUnwindSafe(|| {
                 if kind == "OBJ" {
-                    let _ = build::obj_from_bytes(&bytes, Mat4::IDENTITY, Mat3::IDENTITY);
+                    let _ = photon_render::scene::obj_from_bytes(&bytes, Mat4::IDENTITY, Mat3::IDENTITY);
                 } else {
                     let _ = photon_render::material::Measured::from_bytes(&bytes);
                 }

@@ -15,19 +15,25 @@
 //! is taken twice with independent rays; their difference gives its noise).
 
 mod common;
-use photon_render::integrator::irradiance_cache::{CacheSettings, IrradianceCache, gather};
-use photon_render::integrator::{RayCount, camera_sample, photon};
-use photon_render::photon::{Neighbors, PhotonPassOptions, photon_pass};
+use photon_render::integrator::Quiet;
+use photon_render::integrator::irradiance_cache::{CacheSettings, IrradianceCache, gather as cache_gather};
+use photon_render::integrator::photon::PhotonIntegrator;
+use photon_render::integrator::{RayCount, camera_sample, gather};
+use photon_render::photon::Neighbors;
 use photon_render::sampler::{Sampler, SamplerKind};
 use photon_render::scene::{Overrides, load};
 
 #[test]
 fn interpolation_agrees_with_a_fine_gather_within_the_accuracy() {
     let o = Overrides { width: Some(64), height: Some(64), ..Overrides::default() };
-    let scene = load(&common::shipped("cornell-box.toml"), &o).unwrap();
-    let a = scene.photons.irradiance_cache_accuracy;
-    let maps = photon_pass(&scene, scene.photons.global, 0, PhotonPassOptions::for_scene(&scene), &|_| {}).unwrap();
-    let cache = IrradianceCache::build(&scene, &maps).unwrap();
+    let loaded = load(&common::shipped("cornell-box.toml"), &o).unwrap();
+    let (scene, mut settings) = (loaded.scene, loaded.settings);
+    let a = settings.photons.irradiance_cache_accuracy;
+    // The global map alone: the cache interpolates indirect light.
+    settings.photons.caustic = 0;
+    let mut pi = PhotonIntegrator::new(settings);
+    pi.prepare(&scene, &Quiet).unwrap();
+    let cache: &IrradianceCache = pi.cache.as_ref().expect("the scene uses an irradiance cache");
     let fine_rays = 4096;
     let settings = CacheSettings { accuracy: a, rays: fine_rays };
     let (mut errors, mut noise) = (Vec::new(), Vec::new());
@@ -36,18 +42,18 @@ fn interpolation_agrees_with_a_fine_gather_within_the_accuracy() {
     let mut scratch = Neighbors::default();
     for y in (3..64).step_by(6) {
         for x in (3..64).step_by(6) {
-            let (mut sampler, ray) = camera_sample(&scene, x, y, 0);
+            let (mut sampler, ray) = camera_sample(&scene, &pi.data.settings.sampling, x, y, 0);
             let mut rays = RayCount::default();
-            let Some(g) = photon::walk(&scene, &maps, ray, &mut sampler, &mut rays).gather else { continue };
+            let Some(g) = gather::walk(&scene, &pi.data, ray, &mut sampler, &mut rays).gather else { continue };
             if scene.material(&g.hit).lambert_albedo().is_none() {
                 continue;
             }
-            let n = photon::gather_normal(&g.hit, g.wo);
+            let n = gather::gather_normal(&g.hit, g.wo);
             let Some(e) = cache.lookup(g.hit.p, n, &mut found) else { continue };
             served += 1;
             let mut fine = |stream: u64| {
                 let s = Sampler::new(SamplerKind::Independent, 99, stream, u64::from(y * 64 + x), 0);
-                gather(&scene, &maps, &g.hit, n, 0.0, &settings, s, &mut rays, &mut scratch).e.y
+                cache_gather(&scene, &pi.data, &g.hit, n, 0.0, &settings, s, &mut rays, &mut scratch).e.y
             };
             let (f1, f2) = (fine(1), fine(2));
             let reference = 0.5 * (f1 + f2);

@@ -67,7 +67,7 @@ fn a_lambertian_merl_file_renders_like_diffuse() {
         // by f, the table's value against albedo / pi: equal up to f32
         // rounding once the MERL red, green and blue scales are undone.
         for c in 0..3 {
-            let mean = |f: &photon_render::film::Film| {
+            let mean = |f: &photon_render::raster::Image| {
                 f.pixels.iter().map(|p| f64::from(p[c])).sum::<f64>() / f.pixels.len() as f64
             };
             let (m, d) = (mean(&measured), mean(&diffuse));

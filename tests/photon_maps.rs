@@ -8,25 +8,39 @@
 mod common;
 use common::{mean_std, scene, z_bound};
 use photon_render::color::{Rgb, luminance};
+use photon_render::integrator::photon::PhotonIntegrator;
+use photon_render::integrator::{Integrator, Quiet};
 use photon_render::math::Vec3;
 use photon_render::photon::{EstimateParams, PhotonMaps, PhotonPassOptions, photon_pass};
-use photon_render::scene::{Filter, Scene};
+use photon_render::raster::Image;
+use photon_render::scene::Loaded;
+use photon_render::settings::Filter;
 use std::f64::consts::PI;
 
-fn maps(s: &Scene, global: u64, caustic: u64, options: PhotonPassOptions) -> PhotonMaps {
+fn maps(s: &Loaded, global: u64, caustic: u64, options: PhotonPassOptions) -> PhotonMaps {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-    pool.install(|| photon_pass(s, global, caustic, options, &|_| {})).unwrap()
+    pool.install(|| photon_pass(&s.scene, &s.settings, global, caustic, options, &|_| {})).unwrap()
+}
+
+/// Render with the photon integrator gathering from `maps` (built by hand,
+/// with counts and options of the test's choosing).
+fn render_with(s: &Loaded, maps: PhotonMaps) -> Image {
+    let mut pi = PhotonIntegrator::new(s.settings.clone());
+    pi.data.maps = maps;
+    let integrator = Integrator::Photon(Box::new(pi));
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    pool.install(|| photon_render::render::render_prepared(&s.scene, &integrator, &Quiet)).unwrap().image
 }
 
 /// A 20 x 20 diffuse quad at z = 0 (albedo 0.5) under a point light at
 /// height `h`; nothing else, so every photon's first hit is on the quad and
 /// later bounces escape.
-fn point_light_scene(h: f32, k: u32) -> Scene {
+fn point_light_scene(h: f32, k: u32) -> Loaded {
     point_light_scene_seeded(h, k, 0)
 }
 
 /// [`point_light_scene`] with its photons drawn from seed `seed`.
-fn point_light_scene_seeded(h: f32, k: u32, seed: u64) -> Scene {
+fn point_light_scene_seeded(h: f32, k: u32, seed: u64) -> Loaded {
     scene(&format!(
         r#"
 [render]
@@ -67,8 +81,9 @@ fn point_light_exact(h: f64, x: f64, y: f64) -> f64 {
 }
 
 /// Radiance estimates of the global map at `points` (diffuse quad, normal +z).
-fn estimates(s: &Scene, m: &PhotonMaps, points: &[(f32, f32)], filter: Filter, disc: bool) -> Vec<f64> {
-    let params = EstimateParams { k: s.photons.k as usize, max_radius: s.photons.max_radius, filter, disc };
+fn estimates(s: &Loaded, m: &PhotonMaps, points: &[(f32, f32)], filter: Filter, disc: bool) -> Vec<f64> {
+    let params =
+        EstimateParams { k: s.settings.photons.k as usize, max_radius: s.settings.photons.max_radius, filter, disc };
     let mut scratch = photon_render::photon::Neighbors::default();
     let albedo_over_pi = 0.5 / std::f32::consts::PI;
     points
@@ -116,13 +131,12 @@ fn point_light_estimate_is_accurate() {
 #[test]
 fn point_light_image_blocks_agree() {
     let h = 1.0;
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
     let films: Vec<_> = [1, 2]
         .iter()
         .map(|&seed| {
             let s = point_light_scene_seeded(h as f32, 100, seed);
             let m = maps(&s, 1_000_000, 0, PhotonPassOptions::default());
-            pool.install(|| photon_render::render::render(&s, &m, &|_| {})).unwrap().film
+            render_with(&s, m)
         })
         .collect();
     // The camera sees [-0.80, 0.80]^2 of the quad (h 3, fov 30).
@@ -132,7 +146,7 @@ fn point_light_image_blocks_agree() {
     for by in 0..4 {
         for bx in 0..4 {
             let block =
-                |f: &photon_render::film::Film| f64::from(f.block_mean(bx * 8, by * 8, bx * 8 + 8, by * 8 + 8).y);
+                |f: &photon_render::raster::Image| f64::from(f.block_mean(bx * 8, by * 8, bx * 8 + 8, by * 8 + 8).y);
             let got = [block(&films[0]), block(&films[1])];
             // Exact block average by a fine midpoint rule.
             let mut exact = 0.0;
@@ -199,7 +213,7 @@ fn the_blur_bias_follows_its_closed_form_as_photons_grow() {
 /// by a directional light at 45 degrees (irradiance E = 1 on a surface
 /// facing it, so E cos 45 on each). `max_depth = 0` keeps only the photons'
 /// first hits, so the floor's answer is direct light alone.
-fn corner_scene() -> Scene {
+fn corner_scene() -> Loaded {
     scene(
         r#"
 [render]
@@ -263,7 +277,7 @@ fn directional_light_is_uniform_and_the_disc_cuts_corner_leaks() {
 }
 
 /// A closed box whose six faces all emit Le and reflect with albedo rho.
-fn furnace(rho: f64, le: f64, extra: &str) -> Scene {
+fn furnace(rho: f64, le: f64, extra: &str) -> Loaded {
     let faces = common::furnace_faces(le);
     scene(&format!(
         r#"
@@ -292,9 +306,8 @@ albedo = [{rho}, {rho}, {rho}]
 fn furnace_box_by_photons() {
     let (rho, le) = (0.5, 0.5);
     let s = furnace(rho, le, "");
-    let m = maps(&s, s.photons.global, 0, PhotonPassOptions::default());
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-    let film = pool.install(|| photon_render::render::render(&s, &m, &|_| {})).unwrap().film;
+    let m = maps(&s, s.settings.photons.global, 0, PhotonPassOptions::default());
+    let film = render_with(&s, m);
     let exact = le / (1.0 - rho);
     let v: Vec<f64> = film.pixels.iter().map(|p| f64::from(p.y)).collect();
     let (mean, sd) = mean_std(&v);
@@ -359,7 +372,9 @@ fn photon_maps_are_identical_at_any_thread_count() {
     let s = photon_render::scene::load(&common::shipped("cornell-caustics.toml"), &Default::default()).unwrap();
     let run = |threads| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| photon_pass(&s, 20_000, 50_000, PhotonPassOptions::default(), &|_| {}).unwrap())
+        pool.install(|| {
+            photon_pass(&s.scene, &s.settings, 20_000, 50_000, PhotonPassOptions::default(), &|_| {}).unwrap()
+        })
     };
     let (a, b) = (run(1), run(2));
     assert_eq!(a.global.photons(), b.global.photons());

@@ -18,11 +18,11 @@
 
 mod common;
 use common::{render, z_bound};
-use photon_render::film::Film;
 use photon_render::metrics::block_means;
-use photon_render::scene::{Overrides, Scene, load};
+use photon_render::raster::Image;
+use photon_render::scene::{Loaded, Overrides, load};
 
-fn shipped_scene(name: &str, o: Overrides) -> Scene {
+fn shipped_scene(name: &str, o: Overrides) -> Loaded {
     load(&common::shipped(name), &o).unwrap_or_else(|e| panic!("{e}"))
 }
 
@@ -144,7 +144,7 @@ fn lit_blocks(path: &Pair) -> Vec<usize> {
     (0..path.a.len()).filter(|&i| path.mean(i) > 0.01 * mean).collect()
 }
 
-fn blocks_of(f: &Film) -> Vec<f64> {
+fn blocks_of(f: &Image) -> Vec<f64> {
     block_means(f)
 }
 
@@ -170,7 +170,7 @@ fn cornell_box_converges_to_the_path_tracer() {
 /// cornell-caustics with its spheres made glossy: a rough Cook-Torrance
 /// sphere (estimated from the maps with its full BRDF) and a sharp
 /// anisotropic Ward sphere (traced, with shadow rays).
-fn glossy_cornell(integrator: &str, spp: u32, seed: u64, photons: u64) -> Scene {
+fn glossy_cornell(integrator: &str, spp: u32, seed: u64, photons: u64) -> Loaded {
     let text = std::fs::read_to_string(common::shipped("cornell-caustics.toml")).unwrap();
     let text = text
         .replace(
@@ -205,7 +205,7 @@ fn glossy_cornell_box_converges_to_the_path_tracer() {
 
 /// cornell-caustics with the camera moved close to the caustic the glass
 /// sphere focuses on the floor (around (0.53, -1, 0.30)).
-fn caustic_closeup(integrator: &str, spp: u32, seed: u64, caustic: u64) -> Scene {
+fn caustic_closeup(integrator: &str, spp: u32, seed: u64, caustic: u64) -> Loaded {
     let text = std::fs::read_to_string(common::shipped("cornell-caustics.toml")).unwrap();
     let text = text
         .replace("position = [0, 0, 3.9]", "position = [0.53, -0.2, 0.9]")
@@ -220,7 +220,7 @@ fn caustic_closeup(integrator: &str, spp: u32, seed: u64, caustic: u64) -> Scene
     common::scene(&text)
 }
 
-fn channel_sum(f: &Film, region: &[usize]) -> f64 {
+fn channel_sum(f: &Image, region: &[usize]) -> f64 {
     region.iter().map(|&i| f64::from(f.pixels[i].x + f.pixels[i].y + f.pixels[i].z)).sum()
 }
 

@@ -6,7 +6,7 @@
 
 mod common;
 use common::render;
-use photon_render::bssrdf::dipole::{DipoleRgb, preset};
+use photon_render::material::dipole::{DipoleRgb, preset};
 
 /// A 200 x 200 mm slab of `material` (1 scene unit = 1 mm), its top face
 /// at y = 0; the camera 40 mm above looks straight down at a 7 mm patch
@@ -73,7 +73,7 @@ fn a_lit_slab_shows_the_closed_form_radiance() {
         let (_, s, a) = preset(name).unwrap();
         let dipole = DipoleRgb::new(*s, *a, 1.3, 1.0).unwrap();
         let f0 = ((1.3f64 - 1.0) / (1.3 + 1.0)).powi(2);
-        let mean = |f: &photon_render::film::Film, c: usize| {
+        let mean = |f: &photon_render::raster::Image, c: usize| {
             f.pixels.iter().map(|p| f64::from(p[c])).sum::<f64>() / f.pixels.len() as f64
         };
         let rel: Vec<[f64; 2]> = (0..3)
@@ -96,7 +96,9 @@ fn a_lit_slab_shows_the_closed_form_radiance() {
 fn the_path_integrator_refuses_subsurface_materials() {
     let text = slab("Marble", "path");
     let path = common::root().join("tests/inline.toml");
-    let err = photon_render::scene::build::parse(&path, &text, &Default::default()).unwrap_err().to_string();
+    let loaded = photon_render::scene::parse(&path, &text, &Default::default()).unwrap();
+    // The scene is valid; the path integrator refuses it, at the material's line.
+    let err = photon_render::integrator::Integrator::new(&loaded.scene, loaded.settings).unwrap_err().to_string();
     assert!(err.contains("inline.toml:") && err.contains("subsurface"), "{err}");
 }
 

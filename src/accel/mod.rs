@@ -10,50 +10,40 @@
 pub mod bvh4;
 
 use crate::math::{DVec3, Mat3, NO_PRIM, Ray, Vec2, Vec3, Vec3A};
-use crate::shape::{Quad, Sphere, Triangle};
+use crate::shape::{Geometry, Quad, Sphere, Triangle};
 use bvh4::Bvh4;
 use obvhs::aabb::Aabb;
 
-/// One primitive's geometry.
+/// A primitive: a shape, and for a mesh the triangle's index in it (0 for
+/// other shapes).
 #[derive(Debug, Clone, Copy)]
-pub enum PrimGeom {
-    /// A mesh triangle.
-    Triangle(Triangle),
-    /// A sphere.
-    Sphere(Sphere),
-    /// A parallelogram.
-    Quad(Quad),
+struct Prim {
+    shape: u32,
+    index: u32,
 }
 
-/// A primitive: its geometry plus the shape it belongs to and, for a mesh
-/// triangle, the triangle's index in the mesh.
-#[derive(Debug, Clone, Copy)]
-pub struct Prim {
-    /// Geometry.
-    pub geom: PrimGeom,
-    /// Index of the owning shape.
-    pub shape: u32,
-    /// Index of the triangle within its mesh (0 for other shapes).
-    pub index: u32,
-}
-
-impl Prim {
-    /// Bounding box.
-    #[must_use]
-    pub fn aabb(&self) -> Aabb {
-        let (lo, hi) = match self.geom {
-            PrimGeom::Triangle(t) => {
-                let (a, b, c) = (t.v0, t.v0 + t.e1, t.v0 + t.e2);
-                (a.min(b).min(c), a.max(b).max(c))
-            }
-            PrimGeom::Sphere(s) => (s.center - Vec3::splat(s.radius), s.center + Vec3::splat(s.radius)),
-            PrimGeom::Quad(q) => {
-                let (a, b, c, d) = (q.origin, q.origin + q.u, q.origin + q.v, q.origin + q.u + q.v);
-                (a.min(b).min(c).min(d), a.max(b).max(c).max(d))
-            }
-        };
-        Aabb::new(Vec3A::from(lo), Vec3A::from(hi))
+/// Every primitive of `geometry`, shape by shape (a shape's primitives are
+/// consecutive).
+fn primitives(geometry: &[Geometry]) -> Vec<Prim> {
+    let mut prims = Vec::new();
+    for (shape, g) in geometry.iter().enumerate() {
+        let shape = shape as u32;
+        match g {
+            Geometry::Sphere(_) | Geometry::Quad(_) => prims.push(Prim { shape, index: 0 }),
+            Geometry::Mesh(m) => prims.extend((0..m.triangles.len() as u32).map(|index| Prim { shape, index })),
+        }
     }
+    prims
+}
+
+/// A primitive's bounds as obvhs wants them.
+fn aabb_of(geometry: &[Geometry], p: Prim) -> Aabb {
+    let (lo, hi) = match &geometry[p.shape as usize] {
+        Geometry::Sphere(s) => s.bounds(),
+        Geometry::Quad(q) => q.bounds(),
+        Geometry::Mesh(m) => m.triangle(p.index as usize).bounds(),
+    };
+    Aabb::new(Vec3A::from(lo), Vec3A::from(hi))
 }
 
 /// The closest hit of a ray: distance, primitive slot, parametric coordinates.
@@ -179,10 +169,13 @@ pub struct Accel {
 }
 
 impl Accel {
-    /// Build the BVH and lay the primitives out in leaf order.
+    /// Build the BVH over every primitive of `geometry` (spheres, quads,
+    /// mesh triangles; shape i's primitives own slot owners (i, index)) and
+    /// lay the primitives out in leaf order.
     #[must_use]
-    pub fn build(prims: &[Prim]) -> Self {
-        let aabbs: Vec<Aabb> = prims.iter().map(Prim::aabb).collect();
+    pub fn build(geometry: &[Geometry]) -> Self {
+        let prims = primitives(geometry);
+        let aabbs: Vec<Aabb> = prims.iter().map(|&p| aabb_of(geometry, p)).collect();
         let bvh = Bvh4::build(&aabbs);
         let mut accel = Accel {
             kinds: Vec::with_capacity(prims.len()),
@@ -201,11 +194,11 @@ impl Accel {
             accel.slot_of_prim[i as usize] = slot as u32;
         }
         for &i in &accel.bvh.order {
-            let p = &prims[i as usize];
-            let (kind, slot) = match &p.geom {
-                PrimGeom::Triangle(t) => (Kind::Triangle, Slot::triangle(t)),
-                PrimGeom::Sphere(s) => (Kind::Sphere, Slot::sphere(s)),
-                PrimGeom::Quad(q) => (Kind::Quad, Slot::quad(q)),
+            let p = prims[i as usize];
+            let (kind, slot) = match &geometry[p.shape as usize] {
+                Geometry::Mesh(m) => (Kind::Triangle, Slot::triangle(&m.triangle(p.index as usize))),
+                Geometry::Sphere(s) => (Kind::Sphere, Slot::sphere(s)),
+                Geometry::Quad(q) => (Kind::Quad, Slot::quad(q)),
             };
             accel.kinds.push(kind);
             accel.slots.push(slot);
@@ -280,42 +273,48 @@ mod tests {
     use crate::sampling::{Pass, Rng, uniform_sphere};
 
     /// Reference: test every primitive with the shape module's routines.
-    fn brute_force(prims: &[Prim], ray: &Ray) -> Option<f32> {
-        prims
+    fn brute_force(geometry: &[Geometry], ray: &Ray) -> Option<f32> {
+        geometry
             .iter()
-            .filter_map(|p| match p.geom {
-                PrimGeom::Triangle(t) => t.intersect(ray.origin, ray.dir, 0.0, ray.t_max).map(|h| h.0),
-                PrimGeom::Quad(q) => q.intersect(ray.origin, ray.dir, 0.0, ray.t_max).map(|h| h.0),
-                PrimGeom::Sphere(s) => s.intersect(ray.origin, ray.dir, 0.0, ray.t_max, false),
+            .flat_map(|g| match g {
+                Geometry::Mesh(m) => (0..m.triangles.len())
+                    .filter_map(|i| m.triangle(i).intersect(ray.origin, ray.dir, 0.0, ray.t_max).map(|h| h.0))
+                    .collect::<Vec<_>>(),
+                Geometry::Quad(q) => {
+                    q.intersect(ray.origin, ray.dir, 0.0, ray.t_max).map(|h| h.0).into_iter().collect()
+                }
+                Geometry::Sphere(s) => s.intersect(ray.origin, ray.dir, 0.0, ray.t_max, false).into_iter().collect(),
             })
             .reduce(f32::min)
     }
 
-    fn random_prims(rng: &mut Rng, n: u32) -> Vec<Prim> {
-        let mut prims = Vec::new();
-        for i in 0..n {
+    /// A mesh of `n` random small triangles, a sphere and a quad.
+    fn random_geometry(rng: &mut Rng, n: u32) -> Vec<Geometry> {
+        let mut positions = Vec::new();
+        for _ in 0..n {
             let c = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 10.0;
-            let a = uniform_sphere(rng.vec2()) * 0.5;
-            let b = uniform_sphere(rng.vec2()) * 0.5;
-            prims.push(Prim { geom: PrimGeom::Triangle(Triangle::new(c, c + a, c + b)), shape: 0, index: i });
+            let (a, b) = (uniform_sphere(rng.vec2()) * 0.5, uniform_sphere(rng.vec2()) * 0.5);
+            positions.extend([c, c + a, c + b]);
         }
-        prims.push(Prim { geom: PrimGeom::Sphere(Sphere::new(DVec3::splat(5.0), 1.0)), shape: 1, index: 0 });
-        let q = Quad::new(Vec3::ZERO, Vec3::X * 10.0, Vec3::Z * 10.0).unwrap();
-        prims.push(Prim { geom: PrimGeom::Quad(q), shape: 2, index: 0 });
-        prims
+        let triangles = (0..n).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect();
+        let mut geometry: Vec<Geometry> =
+            crate::shape::Mesh::new(positions, Vec::new(), triangles).map(Geometry::Mesh).into_iter().collect();
+        geometry.push(Geometry::Sphere(Sphere::new(DVec3::splat(5.0), 1.0)));
+        geometry.push(Geometry::Quad(Quad::new(Vec3::ZERO, Vec3::X * 10.0, Vec3::Z * 10.0).unwrap()));
+        geometry
     }
 
     #[test]
     fn bvh_agrees_with_brute_force() {
         let mut rng = Rng::new(0, Pass::Test, 0, 0);
         for n in [0, 1, 5, 2000] {
-            let prims = random_prims(&mut rng, n);
-            let accel = Accel::build(&prims);
+            let geometry = random_geometry(&mut rng, n);
+            let accel = Accel::build(&geometry);
             for _ in 0..2000 {
                 let o = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 10.0;
                 let ray = Ray::new(o, uniform_sphere(rng.vec2()));
                 let got = accel.intersect(&ray).map(|h| h.t);
-                let want = brute_force(&prims, &ray);
+                let want = brute_force(&geometry, &ray);
                 // The BVH's triangle test (an affine map) and the reference
                 // (Möller–Trumbore) round differently: agree to 1e-5 relative.
                 match (got, want) {

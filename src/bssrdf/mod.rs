@@ -1,7 +1,13 @@
-//! Subsurface scattering: the dipole BSSRDF of Jensen et al. 2001
-//! ([`dipole`]) evaluated by Jensen and Buhler's two-pass hierarchy
-//! ([`irradiance`]: irradiance sample points on translucent surfaces and
-//! the octree that sums their contributions).
+//! Subsurface scattering by Jensen and Buhler's two-pass hierarchy (2002)
+//! over the dipole BSSRDF of [`crate::material::dipole`]: sample points
+//! spread over translucent surfaces ([`points`]), their irradiance
+//! ([`irradiance`]), the octree that sums their contributions ([`octree`]),
+//! and the per-scene whole with the radiance it gives ([`translucency`]).
+//! It reads the global photon map, so it sits above the photon layer.
 
-pub mod dipole;
 pub mod irradiance;
+pub mod octree;
+pub mod points;
+pub mod translucency;
+
+pub use translucency::Translucency;

@@ -48,14 +48,14 @@
 //! and sample), and records enter the cache level by level in a fixed
 //! order (see [`IrradianceCache::insert`]).
 
-use super::photon::{GatherRay, trace_gather_ray};
+use super::gather::{GatherRay, PhotonData, trace_gather_ray};
 use super::streams;
 use super::{RayCount, camera_sample};
 use crate::color::{Rgb, luminance};
 use crate::error::{Error, Result};
 use crate::math::{Frame, Vec3};
 use crate::photon::map::{Tree, build_tree};
-use crate::photon::{EstimateParams, Neighbors, PhotonMaps};
+use crate::photon::{EstimateParams, Neighbors};
 use crate::sampler::{Sampler, SamplerKind};
 use crate::scene::{Hit, Scene};
 use kiddo::SquaredEuclidean;
@@ -138,7 +138,7 @@ pub struct Cells {
 }
 
 impl Cells {
-    /// Rings and sectors for about `rays` rays, sectors about pi times the
+    /// Rings and sectors for about `rays` rays, sectors about data times the
     /// rings (Ward's proportion, cells of equal extent in theta and phi).
     #[must_use]
     pub fn layout(rays: u32) -> (usize, usize) {
@@ -184,7 +184,7 @@ pub fn from_cells(cells: &Cells) -> (Rgb, [Vec3; 3], [Vec3; 3], f32) {
             nearest = nearest.min(dist(j, k));
             // Tipping the normal by a toward a tangent t changes E by
             // a integral of L (w . t) dw, and each cell's solid angle is its
-            // projected share pi / (M N) over cos theta: tan theta per cell.
+            // projected share data / (M N) over cos theta: tan theta per cell.
             let t_c = theta(j as f32 + 0.5);
             rot += l * t_c.tan();
             if j > 0 {
@@ -231,7 +231,7 @@ pub struct CacheSettings {
 #[allow(clippy::too_many_arguments)]
 fn gather_cells(
     scene: &Scene,
-    maps: &PhotonMaps,
+    data: &PhotonData,
     hit: &Hit,
     frame: &Frame,
     count: u32,
@@ -241,14 +241,14 @@ fn gather_cells(
 ) -> Cells {
     let (m, k) = Cells::layout(count);
     let mut cells = Cells { m, n: k, l: vec![Rgb::ZERO; m * k], dist: vec![f32::INFINITY; m * k] };
-    let params = EstimateParams::of(&scene.photons);
+    let params = EstimateParams::of(&data.settings.photons);
     for j in 0..m {
         for s in 0..k {
             let wi = frame.to_world(cells.direction(j, s, (sampler.get_1d(), sampler.get_1d())));
             // Indirect light only: the camera pass has direct light in full
             // by shadow rays where it uses the cache.
             let ray = GatherRay { from: hit, wi, beta: Rgb::ONE, eta_scale: 1.0, direct: None };
-            let found = trace_gather_ray(scene, maps, &ray, &params, sampler, rays, scratch);
+            let found = trace_gather_ray(scene, data, &ray, &params, sampler, rays, scratch);
             cells.l[j * k + s] = found.l;
             cells.dist[j * k + s] = found.first_hit;
         }
@@ -260,7 +260,7 @@ fn gather_cells(
 #[allow(clippy::too_many_arguments)]
 fn gather_irradiance(
     scene: &Scene,
-    maps: &PhotonMaps,
+    data: &PhotonData,
     hit: &Hit,
     n: Vec3,
     count: u32,
@@ -268,7 +268,7 @@ fn gather_irradiance(
     rays: &mut RayCount,
     scratch: &mut Neighbors,
 ) -> Rgb {
-    from_cells(&gather_cells(scene, maps, hit, &Frame::from_normal(n), count, sampler, rays, scratch)).0
+    from_cells(&gather_cells(scene, data, hit, &Frame::from_normal(n), count, sampler, rays, scratch)).0
 }
 
 /// Gather a record at `hit` (normal `n`, on the side the camera saw),
@@ -276,7 +276,7 @@ fn gather_irradiance(
 #[allow(clippy::too_many_arguments)]
 pub fn gather(
     scene: &Scene,
-    maps: &PhotonMaps,
+    data: &PhotonData,
     hit: &Hit,
     n: Vec3,
     footprint: f32,
@@ -286,7 +286,7 @@ pub fn gather(
     scratch: &mut Neighbors,
 ) -> Record {
     let frame = Frame::from_normal(n);
-    let cells = gather_cells(scene, maps, hit, &frame, settings.rays, &mut sampler, rays, scratch);
+    let cells = gather_cells(scene, data, hit, &frame, settings.rays, &mut sampler, rays, scratch);
     let (e, grad_t_local, grad_r_local, nearest) = from_cells(&cells);
     let to_world = |g: [Vec3; 3]| g.map(|v| frame.to_world(v));
     let (grad_t, grad_r) = (to_world(grad_t_local), to_world(grad_r_local));
@@ -301,7 +301,7 @@ pub fn gather(
     let by_gradient = if slope > 0.0 { y / slope } else { f32::INFINITY };
     // The clamps bound a record's reach, a R: what it serves on the image.
     let a = settings.accuracy;
-    let max_r = MAX_GATHER_RADII * scene.photons.max_radius / a;
+    let max_r = MAX_GATHER_RADII * data.settings.photons.max_radius / a;
     let min_r = (MIN_FOOTPRINTS * footprint / a).min(max_r);
     let r = nearest.min(by_gradient).clamp(min_r, max_r);
     // Where the clamp widened R past E / |grad_t E|, scale the gradient
@@ -371,7 +371,7 @@ impl IrradianceCache {
     /// Place and gather the records a render of `scene` needs: first at the
     /// gather points of the pixels' centres on grids of 16, 8, 4, 2 and 1
     /// pixels, then at those of every camera sample the render will take
-    /// (the same paths: [`super::photon::walk`] from [`super::camera_sample`]),
+    /// (the same paths: [`super::gather::walk`] from [`super::camera_sample`]),
     /// so that no point the render shades is left without a record. At
     /// each level, points that records of the levels before serve are
     /// skipped, the others gathered in parallel, and the new records
@@ -379,22 +379,22 @@ impl IrradianceCache {
     ///
     /// # Errors
     /// The records' tree cannot be built.
-    pub fn build(scene: &Scene, maps: &PhotonMaps) -> Result<Self> {
+    pub fn build(scene: &Scene, data: &PhotonData) -> Result<Self> {
         let settings = CacheSettings {
-            accuracy: scene.photons.irradiance_cache_accuracy,
-            rays: scene.photons.irradiance_cache_rays,
+            accuracy: data.settings.photons.irradiance_cache_accuracy,
+            rays: data.settings.photons.irradiance_cache_rays,
         };
         let fail =
             |msg: String| Error::Scene { file: scene.file.clone(), at: None, msg: format!("irradiance cache: {msg}") };
         let mut cache = IrradianceCache::new(settings.accuracy);
-        let (w, h) = (scene.render.width, scene.render.height);
+        let (w, h) = (scene.image.width, scene.image.height);
         for (level, &step) in LEVELS.iter().enumerate() {
             let half = step / 2;
             let points: Vec<(u32, u32, u32)> = (0..h.div_ceil(step))
                 .flat_map(|j| (0..w.div_ceil(step)).map(move |i| (i * step + half, j * step + half, 0)))
                 .filter(|&(x, y, _)| x < w && y < h)
                 .collect();
-            let candidates = cache.candidates(scene, maps, &points, level as u64, &settings);
+            let candidates = cache.candidates(scene, data, &points, level as u64, &settings);
             cache.insert(candidates).map_err(fail)?;
         }
         cache.clamp_by_neighbours().map_err(fail)?;
@@ -406,7 +406,7 @@ impl IrradianceCache {
     fn candidates(
         &self,
         scene: &Scene,
-        maps: &PhotonMaps,
+        data: &PhotonData,
         points: &[(u32, u32, u32)],
         level: u64,
         settings: &CacheSettings,
@@ -415,15 +415,16 @@ impl IrradianceCache {
         points
             .par_iter()
             .map_init(PlaceScratch::default, |scratch, &(x, y, s)| {
-                let (mut sampler, ray) = camera_sample(scene, x, y, s);
+                let (mut sampler, ray) = camera_sample(scene, &data.settings.sampling, x, y, s);
                 let mut rays = RayCount::default();
-                let g = super::photon::walk(scene, maps, ray, &mut sampler, &mut rays).gather?;
+                let g = super::gather::walk(scene, data, ray, &mut sampler, &mut rays).gather?;
                 scene.material(&g.hit).lambert_albedo()?;
-                let n = super::photon::gather_normal(&g.hit, g.wo);
-                let pixel = u64::from(y) * u64::from(scene.render.width) + u64::from(x);
+                let n = super::gather::gather_normal(&g.hit, g.wo);
+                let pixel = u64::from(y) * u64::from(scene.image.width) + u64::from(x);
                 // Each record its own stream, keyed by where it was placed.
                 let key = pixel | level << 40;
-                let sampler = Sampler::new(SamplerKind::Independent, scene.render.seed, streams::CACHE, key, s);
+                let sampler =
+                    Sampler::new(SamplerKind::Independent, data.settings.sampling.seed, streams::CACHE, key, s);
                 let footprint = g.distance * pixel_angle;
                 let mut forced = false;
                 if let Some(interpolated) = self.lookup(g.hit.p, n, &mut scratch.found) {
@@ -433,7 +434,7 @@ impl IrradianceCache {
                     let mut check_sampler = sampler.child(streams::CACHE, 1, 0);
                     let e = gather_irradiance(
                         scene,
-                        maps,
+                        data,
                         &g.hit,
                         n,
                         CHECK_RAYS,
@@ -448,7 +449,7 @@ impl IrradianceCache {
                     forced = true;
                 }
                 let record =
-                    gather(scene, maps, &g.hit, n, footprint, settings, sampler, &mut rays, &mut scratch.neighbors);
+                    gather(scene, data, &g.hit, n, footprint, settings, sampler, &mut rays, &mut scratch.neighbors);
                 Some(Candidate { record, forced })
             })
             .flatten()
@@ -625,8 +626,8 @@ mod tests {
     #[test]
     fn gradients_match_the_closed_form_of_a_half_lit_ceiling() {
         // Under a ceiling at height h lit beyond a straight edge, at a
-        // distance y from the edge's foot, E = (pi / 2)(1 + y / sqrt(y^2 +
-        // h^2)) (the form factor of a half-plane), so dE/dy = (pi / 2) h^2 /
+        // distance y from the edge's foot, E = (data / 2)(1 + y / sqrt(y^2 +
+        // h^2)) (the form factor of a half-plane), so dE/dy = (data / 2) h^2 /
         // (y^2 + h^2)^(3/2) and dE/dx = 0 along the edge. A 512-ray record's
         // gradients must give them within 5 % of dE/dy (the strata's
         // discretisation; noise is small at this count).

@@ -9,15 +9,30 @@
 //! three bounces, Russian roulette by throughput. `max_depth` counts
 //! scattering events: a path with d events contributes for d <= max_depth.
 
-use super::{Prev, RayCount, direct_light, emission_found, roulette};
+use super::{Prev, RayCount, ScatterVertex, direct_light, emission_found, roulette};
 use crate::color::Rgb;
 use crate::material::Transport;
 use crate::math::Ray;
 use crate::sampler::Sampler;
 use crate::scene::{Scene, spawn};
+use crate::settings::Settings;
+
+/// The path tracer and its settings.
+#[derive(Debug, Clone)]
+pub struct PathTracer {
+    /// Its settings (`max_depth`, samples, seed).
+    pub settings: Settings,
+}
+
+impl PathTracer {
+    /// Radiance arriving along `ray` (a camera ray).
+    pub fn radiance(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, rays: &mut RayCount) -> Rgb {
+        radiance(scene, &self.settings, ray, sampler, rays)
+    }
+}
 
 /// Radiance arriving along `ray` (a camera ray).
-pub fn radiance(scene: &Scene, mut ray: Ray, sampler: &mut Sampler, rays: &mut RayCount) -> Rgb {
+fn radiance(scene: &Scene, settings: &Settings, mut ray: Ray, sampler: &mut Sampler, rays: &mut RayCount) -> Rgb {
     let mut l = Rgb::ZERO;
     let mut beta = Rgb::ONE;
     // Where the last non-delta scattering happened and its BSDF pdf; `None`
@@ -31,7 +46,7 @@ pub fn radiance(scene: &Scene, mut ray: Ray, sampler: &mut Sampler, rays: &mut R
         let found = scene.intersect(&ray);
         l += beta * emission_found(scene, found.as_ref(), prev);
         let Some(hit) = found else { break };
-        if depth == scene.render.max_depth {
+        if depth == settings.max_depth {
             break;
         }
         depth += 1;
@@ -39,7 +54,7 @@ pub fn radiance(scene: &Scene, mut ray: Ray, sampler: &mut Sampler, rays: &mut R
         let wo = -ray.dir;
         let mat = scene.material(&hit);
         if !mat.is_delta() {
-            l += beta * direct_light(scene, &hit, wo, mat, sampler, rays, 1, 1);
+            l += beta * direct_light(scene, &ScatterVertex::surface(&hit, mat, wo), sampler, rays, 1, 1);
         }
         let (u, u_lobe) = (sampler.get_2d(), sampler.get_1d());
         let Some(s) = mat.sample(&hit.shading, wo, u, u_lobe, Transport::Radiance) else {
@@ -47,10 +62,10 @@ pub fn radiance(scene: &Scene, mut ray: Ray, sampler: &mut Sampler, rays: &mut R
         };
         beta *= s.weight;
         eta_scale *= s.radiance_scale;
-        prev = (!s.delta).then_some(Prev { p: hit.p, bsdf: s.pdf, light_samples: 1.0 });
+        prev = (!s.lobe.is_specular()).then_some(Prev { p: hit.p, bsdf: s.pdf, light_samples: 1.0 });
         ray = spawn(&hit, s.wi);
 
-        if !roulette(&mut beta, eta_scale, depth, scene.render.max_survival(), sampler) || beta == Rgb::ZERO {
+        if !roulette(&mut beta, eta_scale, depth, settings.max_survival(), sampler) || beta == Rgb::ZERO {
             break;
         }
     }

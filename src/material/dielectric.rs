@@ -9,7 +9,7 @@
 //! a camera path's refraction weight carries (eta_o / eta_i)^2, the indices
 //! on the sides of wo and wi; photons carry flux, which needs no such factor.
 
-use super::{BsdfSample, Shading, Transport, fresnel};
+use super::{BsdfSample, Lobe, Shading, Transport, fresnel};
 use crate::color::Rgb;
 use crate::math::{Vec3, reflect};
 
@@ -44,7 +44,13 @@ impl Dielectric {
             FresnelModel::Schlick => fresnel::schlick(cos_o, eta_i, eta_t),
         };
         if u_lobe < f {
-            return Some(BsdfSample { wi: reflect(wo, n), weight: Rgb::ONE, pdf: f, delta: true, radiance_scale: 1.0 });
+            return Some(BsdfSample {
+                wi: reflect(wo, n),
+                weight: Rgb::ONE,
+                pdf: f,
+                lobe: Lobe::SPECULAR_REFLECTION,
+                radiance_scale: 1.0,
+            });
         }
         // f < 1 here, so Snell gives a direction, except when rounding puts
         // the ray exactly at the critical angle: then it is total internal
@@ -54,7 +60,7 @@ impl Dielectric {
                 wi: reflect(wo, n),
                 weight: Rgb::ONE,
                 pdf: 1.0 - f,
-                delta: true,
+                lobe: Lobe::SPECULAR_REFLECTION,
                 radiance_scale: 1.0,
             });
         };
@@ -62,7 +68,13 @@ impl Dielectric {
             Transport::Radiance => (eta_i / eta_t) * (eta_i / eta_t),
             Transport::Importance => 1.0,
         };
-        Some(BsdfSample { wi, weight: self.tint * scale, pdf: 1.0 - f, delta: true, radiance_scale: scale })
+        Some(BsdfSample {
+            wi,
+            weight: self.tint * scale,
+            pdf: 1.0 - f,
+            lobe: Lobe::SPECULAR_TRANSMISSION,
+            radiance_scale: scale,
+        })
     }
 }
 

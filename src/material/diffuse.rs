@@ -1,7 +1,7 @@
 //! Lambertian reflection: f = albedo / pi on the side light arrives from
 //! (two-sided), sampled by the cosine-weighted hemisphere.
 
-use super::{BsdfSample, Shading};
+use super::{BsdfSample, Lobe, Shading};
 use crate::color::Rgb;
 use crate::math::{Frame, Vec2, Vec3};
 use crate::sampling::{cosine_hemisphere, cosine_hemisphere_pdf};
@@ -31,7 +31,13 @@ impl Diffuse {
         if cos <= 0.0 || !sh.same_side(wo, wi) {
             return None;
         }
-        Some(BsdfSample { wi, weight: self.albedo, pdf: cosine_hemisphere_pdf(cos), delta: false, radiance_scale: 1.0 })
+        Some(BsdfSample {
+            wi,
+            weight: self.albedo,
+            pdf: cosine_hemisphere_pdf(cos),
+            lobe: Lobe::DIFFUSE_REFLECTION,
+            radiance_scale: 1.0,
+        })
     }
 }
 

@@ -12,7 +12,7 @@
 //! 24 x 48 cells, proportional to the BRDF's luminance times cos theta_i at
 //! the cell centres (plus a floor, so every direction can be drawn).
 
-use super::{BsdfSample, Shading};
+use super::{BsdfSample, Lobe, Shading};
 use crate::color::{Rgb, luminance};
 use crate::math::{Frame, Vec2, Vec3};
 use std::f32::consts::{FRAC_PI_2, PI};
@@ -234,7 +234,7 @@ impl Measured {
             return None;
         }
         let weight = self.eval(sh, wo, wi) * (wi.dot(frame.z).abs() / pdf);
-        Some(BsdfSample { wi, weight, pdf, delta: false, radiance_scale: 1.0 })
+        Some(BsdfSample { wi, weight, pdf, lobe: Lobe::GLOSSY_REFLECTION, radiance_scale: 1.0 })
     }
 }
 

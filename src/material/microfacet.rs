@@ -2,7 +2,7 @@
 //! distribution of half-vectors (roughness m = RMS slope), its importance
 //! sampling, and Cook and Torrance's geometric attenuation.
 
-use super::{BsdfSample, Shading};
+use super::{BsdfSample, Lobe, Shading};
 use crate::color::{Rgb, luminance};
 use crate::math::{Frame, Vec2, Vec3, reflect};
 use crate::sampling::{cosine_hemisphere, cosine_hemisphere_pdf};
@@ -110,17 +110,17 @@ pub(super) fn mixture_sample(
         return None;
     }
     let frame = m.frame(n);
-    let wi = if u_lobe < m.glossy_prob() {
-        reflect(wo, frame.to_world(m.sample_h(u)))
+    let (wi, lobe) = if u_lobe < m.glossy_prob() {
+        (reflect(wo, frame.to_world(m.sample_h(u))), Lobe::GLOSSY_REFLECTION)
     } else {
-        frame.to_world(cosine_hemisphere(u))
+        (frame.to_world(cosine_hemisphere(u)), Lobe::DIFFUSE_REFLECTION)
     };
     let pdf = mixture_pdf(m, sh, wo, wi);
     if pdf <= 0.0 {
         return None;
     }
     let weight = m.eval(sh, wo, wi) * (n.dot(wi).abs() / pdf);
-    Some(BsdfSample { wi, weight, pdf, delta: false, radiance_scale: 1.0 })
+    Some(BsdfSample { wi, weight, pdf, lobe, radiance_scale: 1.0 })
 }
 
 /// The density of a reflected direction when its half-vector was drawn

@@ -1,7 +1,7 @@
 //! A perfect mirror: a single delta lobe in the reflected direction, scaled
 //! by the reflectance.
 
-use super::{BsdfSample, Shading};
+use super::{BsdfSample, Lobe, Shading};
 use crate::color::Rgb;
 use crate::math::{Vec3, reflect};
 
@@ -18,7 +18,7 @@ impl Mirror {
             wi: reflect(wo, sh.facing(wo)),
             weight: self.reflectance,
             pdf: 1.0,
-            delta: true,
+            lobe: Lobe::SPECULAR_REFLECTION,
             radiance_scale: 1.0,
         }
     }
@@ -34,6 +34,6 @@ mod tests {
         let sh = Shading { n: Vec3::Z, ng: Vec3::Z };
         let s = m.sample(&sh, Vec3::new(0.6, 0.0, 0.8));
         assert!((s.wi - Vec3::new(-0.6, 0.0, 0.8)).length() < 1e-6);
-        assert!(s.delta && s.weight == Rgb::splat(0.9));
+        assert!(s.lobe.is_specular() && s.weight == Rgb::splat(0.9));
     }
 }

@@ -5,7 +5,7 @@
 //! is a delta lobe, followed by recursion like a mirror of reflectance
 //! F(eta, cos theta). The rest enters, diffuses, and leaves elsewhere:
 //! L_o(x_o, w_o) = (1/pi) F_t(eta, w_o) sum_i R_d(|x_i - x_o|) E_i A_i, the
-//! sum over irradiance sample points (see [`crate::bssrdf::irradiance`]),
+//! sum over irradiance sample points (see the `bssrdf` module),
 //! whose E_i is Fresnel-weighted irradiance. That term is not a BRDF of
 //! the point alone, so `eval` and `pdf` are zero: integrators add it
 //! themselves.
@@ -17,9 +17,9 @@
 //! diffusion distance is left out: it only shifts where light that left a
 //! translucent object lands on *other* surfaces by a few mean free paths.
 
-use super::{BsdfSample, Shading, fresnel};
-use crate::bssrdf::dipole::DipoleRgb;
+use super::{BsdfSample, Lobe, Shading, fresnel};
 use crate::color::Rgb;
+use crate::material::dipole::DipoleRgb;
 use crate::math::{Frame, Vec2, Vec3, reflect};
 use crate::sampling::cosine_hemisphere;
 
@@ -62,23 +62,29 @@ impl Subsurface {
                 wi: reflect(wo, n),
                 weight: Rgb::splat(f),
                 pdf: 1.0,
-                delta: true,
+                lobe: Lobe::SPECULAR_REFLECTION,
                 radiance_scale: 1.0,
             });
         }
         if u_lobe < f {
-            return Some(BsdfSample { wi: reflect(wo, n), weight: Rgb::ONE, pdf: f, delta: true, radiance_scale: 1.0 });
+            return Some(BsdfSample {
+                wi: reflect(wo, n),
+                weight: Rgb::ONE,
+                pdf: f,
+                lobe: Lobe::SPECULAR_REFLECTION,
+                radiance_scale: 1.0,
+            });
         }
         let wi = Frame::from_normal(n).to_world(cosine_hemisphere(u));
         let pdf = (1.0 - f) * wi.dot(n) * std::f32::consts::FRAC_1_PI;
-        Some(BsdfSample { wi, weight: self.dipole.total(), pdf, delta: false, radiance_scale: 1.0 })
+        Some(BsdfSample { wi, weight: self.dipole.total(), pdf, lobe: Lobe::DIFFUSE_REFLECTION, radiance_scale: 1.0 })
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bssrdf::dipole::preset;
+    use crate::material::dipole::preset;
     use crate::sampling::{Pass, Rng};
 
     fn marble() -> Subsurface {
@@ -92,7 +98,7 @@ mod tests {
         let sh = Shading { n: Vec3::Z, ng: Vec3::Z };
         let wo = Vec3::new(0.6, 0.0, 0.8);
         let s = m.sample(&sh, wo, Vec2::splat(0.5), 0.99, false).unwrap();
-        assert!(s.delta && (s.wi - Vec3::new(-0.6, 0.0, 0.8)).length() < 1e-6);
+        assert!(s.lobe.is_specular() && (s.wi - Vec3::new(-0.6, 0.0, 0.8)).length() < 1e-6);
         assert!((s.weight.x - m.reflectance(0.8)).abs() < 1e-7);
         // Normal incidence: F(0) = ((eta - 1) / (eta + 1))^2.
         assert!((m.reflectance(1.0) - (0.3f32 / 2.3).powi(2)).abs() < 1e-6);
@@ -109,7 +115,7 @@ mod tests {
         let (mut reflected, mut flux) = (0u32, Rgb::ZERO);
         for _ in 0..n {
             let s = m.sample(&sh, wo, rng.vec2(), rng.f32(), true).unwrap();
-            if s.delta {
+            if s.lobe.is_specular() {
                 reflected += 1;
                 flux += s.weight;
             } else {

@@ -29,7 +29,7 @@
 use super::record::{Photon, PhotonData};
 use crate::color::Rgb;
 use crate::math::Vec3;
-use crate::scene::{Filter, PhotonSettings};
+use crate::settings::{Filter, PhotonSettings};
 use kiddo::leaf_strategy::VecOfArenas;
 use kiddo::{Eytzinger, KdTree, SquaredEuclidean};
 use rayon::prelude::*;

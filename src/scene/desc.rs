@@ -148,6 +148,12 @@ pub struct PhotonsDesc {
     pub gather: String,
     /// Hemisphere rays per final-gather point.
     pub final_gather_rays: u32,
+    /// Specular surfaces a camera path crosses before its gather point
+    /// (default: `[render] max_depth`).
+    pub specular_depth: Option<MaxDepthDesc>,
+    /// Specular surfaces each final-gather ray crosses before the surface
+    /// whose estimate it takes (default: `[render] max_depth`).
+    pub final_gather_depth: Option<MaxDepthDesc>,
     /// Final-gather rays look up precomputed irradiance.
     pub precompute_irradiance: bool,
     /// Shadow rays per camera sample at the gather point.
@@ -171,6 +177,8 @@ impl Default for PhotonsDesc {
             filter: "cone".into(),
             gather: "final".into(),
             final_gather_rays: 64,
+            specular_depth: None,
+            final_gather_depth: None,
             precompute_irradiance: true,
             direct_samples: 1,
             irradiance_cache: true,

@@ -3,21 +3,24 @@
 //! are derived from.
 #![allow(dead_code)]
 
-use photon_render::film::Film;
-use photon_render::scene::{self, Overrides, Scene};
+use photon_render::raster::Image;
+use photon_render::scene::{self, Loaded, Overrides};
 use std::path::{Path, PathBuf};
 
-/// A scene from TOML text (relative files resolve against `tests/`).
-pub fn scene(text: &str) -> Scene {
+/// A scene and its settings from TOML text (relative files resolve
+/// against `tests/`).
+pub fn scene(text: &str) -> Loaded {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/inline.toml");
-    scene::build::parse(&path, text, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"))
+    scene::parse(&path, text, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// Render on a rayon pool of `threads` threads, running the photon pass
-/// first when the scene's integrator needs it.
-pub fn render(scene: &Scene, threads: usize) -> Film {
+/// Render as the file says, on a rayon pool of `threads` threads (through
+/// the renderer's one entry point, photon pass included).
+pub fn render(loaded: &Loaded, threads: usize) -> Image {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-    pool.install(|| photon_render::render::render_scene(scene)).unwrap_or_else(|e| panic!("{e}")).film
+    pool.install(|| photon_render::render::render_scene(&loaded.scene, &loaded.settings))
+        .unwrap_or_else(|e| panic!("{e}"))
+        .image
 }
 
 /// The project root.

@@ -1,0 +1,117 @@
+//! The command line's flags (clap), and parsing them into one line of
+//! error and exit status 2 when they are wrong.
+
+use clap::Parser;
+use photon_render::metrics;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Render a photon-render scene file (its format: docs/scene-format.md).
+#[derive(Debug, Parser)]
+#[command(
+    name = "photon-render",
+    version,
+    about,
+    after_help = "Other commands:\n  photon-render compare IMAGE REFERENCE   errors of an image against a reference \
+                  (docs/metrics.md)\n\nExit status: 0 success; 2 bad command line, scene, output path or input \
+                  image; 1 any other failure."
+)]
+pub struct Cli {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+    /// Output image (.png or .exr); may repeat. Default: SCENE-STEM.png here.
+    #[arg(short = 'o', long = "output", value_name = "OUT")]
+    pub outputs: Vec<PathBuf>,
+    /// Samples per pixel.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub spp: Option<u32>,
+    /// Image width in pixels.
+    #[arg(long, value_name = "W", value_parser = clap::value_parser!(u32).range(1..))]
+    pub width: Option<u32>,
+    /// Image height in pixels.
+    #[arg(long, value_name = "H", value_parser = clap::value_parser!(u32).range(1..))]
+    pub height: Option<u32>,
+    /// Integrator: photon or path.
+    #[arg(long, value_name = "NAME", value_parser = ["photon", "path"])]
+    pub integrator: Option<String>,
+    /// Seed of every random stream.
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u64>,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub threads: Option<u32>,
+    /// Photons emitted for both maps: N, or a sequence A..B (A, 2A, 4A, ...,
+    /// B), A..B:S (steps of S) or A,B,C, one image per count plus a sheet.
+    #[arg(long, value_name = "N|A..B|A..B:S|A,B,C")]
+    pub photons: Option<String>,
+    /// Photons emitted for the global map (N or a sequence).
+    #[arg(long, value_name = "N|SEQUENCE")]
+    pub global_photons: Option<String>,
+    /// Photons emitted for the caustic map (N or a sequence).
+    #[arg(long, value_name = "N|SEQUENCE")]
+    pub caustic_photons: Option<String>,
+    /// Photons per radiance estimate.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub k: Option<u32>,
+    /// Draw this map's photons as dots, as the camera sees them, instead of rendering.
+    #[arg(long, value_name = "MAP")]
+    pub show_photons: Option<ShownMap>,
+    /// Draw the irradiance cache's records as dots, as the camera sees them, instead of rendering.
+    #[arg(long, conflicts_with = "show_photons")]
+    pub show_cache: bool,
+    /// Write a JSON report of settings, timings and counters.
+    #[arg(long, value_name = "FILE.json")]
+    pub report: Option<PathBuf>,
+    /// No progress bars or notes (warnings still print).
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// A photon map to draw.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ShownMap {
+    /// The global map.
+    Global,
+    /// The caustic map.
+    Caustic,
+}
+
+/// `photon-render compare`: the errors of an image against a reference,
+/// as docs/metrics.md defines them.
+#[derive(Debug, Parser)]
+#[command(name = "photon-render compare", bin_name = "photon-render compare", version)]
+pub struct CompareCli {
+    /// The image to measure (.exr, .pfm or .png).
+    pub image: PathBuf,
+    /// The reference image (.exr, .pfm or .png), of the same size.
+    pub reference: PathBuf,
+    /// Also give the mean error of this half-open pixel rectangle.
+    #[arg(long, value_name = "x0,y0,x1,y1")]
+    pub region: Option<String>,
+    /// Reference pixels brighter than this (luminance) see a light and are
+    /// left out of the per-pixel error.
+    #[arg(long, value_name = "Y", default_value_t = metrics::LIGHT_THRESHOLD)]
+    pub light_threshold: f64,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Parse the command line as `T`, or say in one line why not: `Err` holds
+/// the exit code (0 after --help or --version, 2 for a bad command line).
+pub fn parse_args<T: Parser>(args: &[std::ffi::OsString]) -> std::result::Result<T, ExitCode> {
+    match T::try_parse_from(args) {
+        Ok(cli) => Ok(cli),
+        Err(e) if !e.use_stderr() => {
+            // --help and --version.
+            print!("{e}");
+            Err(ExitCode::SUCCESS)
+        }
+        Err(e) => {
+            let text = e.to_string();
+            let line = text.lines().next().unwrap_or("bad command line").trim_start_matches("error: ");
+            eprintln!("photon-render: command line: {line}");
+            Err(ExitCode::from(2))
+        }
+    }
+}

@@ -1,0 +1,236 @@
+//! The light-path walker: one light path from an emission through the
+//! scene, scattered by the materials' sampling, each vertex reported to a
+//! [`LightSink`] that decides what to keep (the photon maps are one sink;
+//! progressive photon mapping and bidirectional path tracing will be
+//! others). The walker owns what every light path shares: Russian
+//! roulette, the depth limit, the vertices' densities, and the one
+//! correction light-carried quantities need at shading normals.
+//!
+//! Shading normals make a BSDF non-symmetric for light paths (Veach 1997,
+//! section 5.3). With this project's weight convention, f |wi . Ns| / pdf,
+//! a light path scattered at a vertex from `toward_light` (the direction
+//! back along the path, toward where the light came from) into `onward`
+//! (the sampled direction it goes on in) carries the weight times
+//! |toward_light . Ns| |onward . Ng| / (|toward_light . Ng| |onward . Ns|);
+//! see [`adjoint_correction`]. Where shading and geometric normals agree
+//! (spheres, quads, flat meshes) the factor is 1 and is skipped.
+
+use crate::color::{Rgb, luminance};
+use crate::light::Emission;
+use crate::material::{Lobe, Material, Shading, Transport};
+use crate::math::{NO_PRIM, Ray, Vec3};
+use crate::sampling::Rng;
+use crate::scene::{Hit, Scene, spawn};
+
+/// A light path meeting a surface.
+#[derive(Debug, Clone, Copy)]
+pub struct LightVertex<'a> {
+    /// The hit.
+    pub hit: &'a Hit,
+    /// Its material.
+    pub material: &'a Material,
+    /// Unit direction back along the path (toward the light).
+    pub toward_light: Vec3,
+    /// The power (flux) arriving, for the photon the path stands for.
+    pub power: Rgb,
+    /// Scattering events before this vertex (0: straight from the light).
+    pub bounces: u32,
+    /// Every lobe the path scattered by before this vertex.
+    pub history: Lobe,
+    /// Whether every scattering before this vertex was specular (a delta).
+    pub only_specular: bool,
+    /// Area density with which the previous vertex's sampling chose this
+    /// point (0 for the first vertex: lights give no emission densities
+    /// yet).
+    pub pdf_fwd: f32,
+}
+
+/// A light path's scattering at a vertex, after the BSDF was sampled.
+#[derive(Debug, Clone, Copy)]
+pub struct Scattered {
+    /// The sampled lobe.
+    pub lobe: Lobe,
+    /// Solid-angle density of the sampled direction (the lobe probability
+    /// for a delta).
+    pub pdf_fwd: f32,
+    /// Solid-angle density of sampling the reverse direction (toward the
+    /// light, given the sampled one): what bidirectional MIS needs for the
+    /// previous vertex. Zero for deltas.
+    pub pdf_rev: f32,
+}
+
+/// What a light path's vertices are reported to.
+pub trait LightSink {
+    /// The path meets a surface. `rng` is the path's stream: what the sink
+    /// draws from it comes between the walker's draws, in a fixed order.
+    fn vertex(&mut self, v: &LightVertex, rng: &mut Rng);
+
+    /// The path scattered at the vertex last reported; return false to end
+    /// it there.
+    fn scattered(&mut self, _s: &Scattered) -> bool {
+        true
+    }
+}
+
+/// Limits of a walk.
+#[derive(Debug, Clone, Copy)]
+pub struct WalkLimits {
+    /// Most scattering events (`max_depth`).
+    pub max_depth: u32,
+    /// Highest survival probability of Russian roulette.
+    pub max_survival: f32,
+}
+
+/// Walk the light path that leaves a light as `e` carrying `power`,
+/// reporting each surface vertex to `sink`. Every random number comes from
+/// `rng`. Russian roulette keeps the path with probability P = the max
+/// channel of the sampled weight (capped by `max_survival`) and scales its
+/// power by weight / P, so a surviving path's power stays comparable.
+pub fn walk(scene: &Scene, e: &Emission, mut power: Rgb, limits: WalkLimits, rng: &mut Rng, sink: &mut impl LightSink) {
+    let from_prim = e.surface.map_or(NO_PRIM, |(shape, index)| scene.accel().slot_of(shape, index));
+    let mut ray = Ray { origin: e.origin, dir: e.dir, t_max: f32::INFINITY, from_prim };
+    let mut bounces = 0u32;
+    let mut history = Lobe::default();
+    let mut only_specular = true;
+    let mut pdf_dir = 0.0f32;
+    loop {
+        let Some(hit) = scene.intersect(&ray) else { return };
+        let material = scene.material(&hit);
+        let toward_light = -ray.dir;
+        let pdf_fwd = pdf_dir * toward_light.dot(hit.shading.ng).abs() / (hit.t * hit.t);
+        sink.vertex(
+            &LightVertex { hit: &hit, material, toward_light, power, bounces, history, only_specular, pdf_fwd },
+            rng,
+        );
+        if bounces >= limits.max_depth {
+            return;
+        }
+        bounces += 1;
+        let (u, u_lobe) = (rng.vec2(), rng.f32());
+        let Some(s) = material.sample(&hit.shading, toward_light, u, u_lobe, Transport::Importance) else { return };
+        let pdf_rev = if s.lobe.is_specular() { 0.0 } else { material.pdf(&hit.shading, s.wi, toward_light) };
+        if !sink.scattered(&Scattered { lobe: s.lobe, pdf_fwd: s.pdf, pdf_rev }) {
+            return;
+        }
+        history = history | s.lobe;
+        only_specular &= s.lobe.is_specular();
+        let weight = s.weight * adjoint_correction(&hit.shading, toward_light, s.wi);
+        let survive = weight.max_element().min(limits.max_survival);
+        if survive <= 0.0 || rng.f32() >= survive {
+            return;
+        }
+        power *= weight / survive;
+        if luminance(power) <= 0.0 {
+            return;
+        }
+        pdf_dir = if s.lobe.is_specular() { 0.0 } else { s.pdf };
+        ray = spawn(&hit, s.wi);
+    }
+}
+
+/// The factor that turns a BSDF sample's weight (f |onward . Ns| / pdf)
+/// into the adjoint BSDF's, for light scattered from `toward_light` into
+/// `onward` (see the module doc): |toward_light . Ns| |onward . Ng| /
+/// (|toward_light . Ng| |onward . Ns|); 1 where the normals agree, 0 where
+/// light would graze the true surface.
+#[must_use]
+pub fn adjoint_correction(sh: &Shading, toward_light: Vec3, onward: Vec3) -> f32 {
+    if sh.n == sh.ng {
+        return 1.0;
+    }
+    let den = toward_light.dot(sh.ng).abs() * onward.dot(sh.n).abs();
+    if den == 0.0 {
+        return 0.0;
+    }
+    toward_light.dot(sh.n).abs() * onward.dot(sh.ng).abs() / den
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::material::Diffuse;
+    use crate::sampling::{Pass, uniform_sphere};
+
+    /// Lambertian scattering with a tilted shading normal: the adjoint
+    /// correction makes light transport reciprocal. The flux carried from
+    /// direction a into direction b by a light path (weight times
+    /// correction, averaged over b by the sampling density) must equal the
+    /// radiance a camera path carries back, f |a . Ns| per unit projected
+    /// solid angle at b: the adjoint BSDF f*(b <- a) |b . Ng| equals
+    /// f(a, b) |a . Ns| |b . Ng| / |a . Ng|.
+    #[test]
+    fn adjoint_weight_is_the_transposed_bsdf() {
+        let ng = Vec3::Z;
+        let ns = Vec3::new(0.4, 0.0, 1.0).normalize();
+        let sh = Shading { n: ns, ng };
+        let m = Material::Diffuse(Diffuse { albedo: Rgb::ONE });
+        let toward_light = Vec3::new(-0.6, 0.3, 0.5).normalize();
+        let mut rng = Rng::new(5, Pass::Test, 0, 0);
+        for _ in 0..1000 {
+            let Some(s) = m.sample(&sh, toward_light, rng.vec2(), rng.f32(), Transport::Importance) else { continue };
+            let w = s.weight.x * adjoint_correction(&sh, toward_light, s.wi);
+            // Veach (1997) eq. 5.18: the adjoint weight is f(wi, wo) |wo . Ns| |wi . Ng| / (|wo . Ng| pdf).
+            let f = m.eval(&sh, s.wi, toward_light).x;
+            let expect = f * toward_light.dot(ns).abs() * s.wi.dot(ng).abs() / (toward_light.dot(ng).abs() * s.pdf);
+            assert!((w - expect).abs() <= 1e-5 * expect.max(1e-3), "{w} vs {expect}");
+        }
+    }
+
+    /// The flux a collimated beam from `a` scatters through the true
+    /// (geometric) surface into the directions the BSDF samples, counted two
+    /// ways: by light paths (power per unit geometric area |a . Ng|, times
+    /// the mean corrected weight) and by camera paths (radiance
+    /// f(b, a) |a . Ns| leaving into b, integrated against |b . Ng| by
+    /// uniform sphere sampling of b, over the b the BSDF's sampling
+    /// reaches: Lambert's cosine lobe about Ns misses a sliver of the
+    /// geometric hemisphere). They agree only with the correction.
+    /// Tolerance: 5 combined standard errors.
+    #[test]
+    fn light_and_camera_paths_carry_the_same_flux_at_shading_normals() {
+        let ng = Vec3::Z;
+        let ns = Vec3::new(0.4, 0.0, 1.0).normalize();
+        let sh = Shading { n: ns, ng };
+        let m = Material::Diffuse(Diffuse { albedo: Rgb::ONE });
+        let a = Vec3::new(-0.6, 0.3, 0.5).normalize();
+        let mut rng = Rng::new(6, Pass::Test, 0, 0);
+        let n = 200_000;
+        let stats = |v: &[f64]| {
+            let mean = v.iter().sum::<f64>() / v.len() as f64;
+            let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (v.len() - 1) as f64;
+            (mean, (var / v.len() as f64).sqrt())
+        };
+        let light: Vec<f64> = (0..n)
+            .map(|_| {
+                m.sample(&sh, a, rng.vec2(), rng.f32(), Transport::Importance)
+                    .map_or(0.0, |s| f64::from(a.dot(ng).abs() * s.weight.x * adjoint_correction(&sh, a, s.wi)))
+            })
+            .collect();
+        let camera: Vec<f64> = (0..n)
+            .map(|_| {
+                let b = uniform_sphere(rng.vec2());
+                if m.pdf(&sh, a, b) <= 0.0 {
+                    return 0.0;
+                }
+                let f = m.eval(&sh, b, a).x;
+                f64::from(f * a.dot(ns).abs() * b.dot(ng).abs() * 4.0 * std::f32::consts::PI)
+            })
+            .collect();
+        let ((l, sl), (c, sc)) = (stats(&light), stats(&camera));
+        assert!((l - c).abs() < 5.0 * (sl * sl + sc * sc).sqrt(), "light paths {l} +- {sl}, camera paths {c} +- {sc}");
+        // Without the correction the two differ clearly.
+        let plain: Vec<f64> = (0..n)
+            .map(|_| {
+                m.sample(&sh, a, rng.vec2(), rng.f32(), Transport::Importance)
+                    .map_or(0.0, |s| f64::from(a.dot(ng).abs() * s.weight.x))
+            })
+            .collect();
+        let (p, sp) = stats(&plain);
+        assert!((p - c).abs() > 5.0 * (sp * sp + sc * sc).sqrt(), "uncorrected {p} should differ from {c}");
+    }
+
+    #[test]
+    fn agreeing_normals_need_no_correction() {
+        let sh = Shading { n: Vec3::Z, ng: Vec3::Z };
+        assert_eq!(adjoint_correction(&sh, Vec3::new(0.3, 0.1, 0.9).normalize(), Vec3::new(-0.5, 0.2, 0.7)), 1.0);
+    }
+}

@@ -1,0 +1,219 @@
+//! The render settings of a scene file: `[render]` and `[photons]`
+//! validated into the image settings the scene keeps and the
+//! [`crate::settings::Settings`] its integrator takes, with the command line's overrides
+//! applied first (an error about an overridden value names the flag).
+
+use super::desc::{MaxDepthDesc, PhotonsDesc, RenderDesc, SceneDesc};
+use super::validate::{Ctx, Key};
+use crate::error::Result;
+use crate::math::Vec3;
+use crate::pixel_filter::PixelFilter;
+use crate::sampler::SamplerKind;
+use crate::settings::{Filter, Gather, ImageSettings, IntegratorKind, PhotonSettings, Sampling, UNLIMITED_DEPTH};
+use std::collections::BTreeSet;
+
+/// Largest image the renderer agrees to allocate (pixels): 2^28, a 3 GiB film.
+pub const MAX_PIXELS: u64 = 1 << 28;
+
+/// Most photons one map may be emitted with: 2^28, whose stored photons
+/// (several per emitted one after bounces) stay within this machine's memory.
+pub const MAX_PHOTONS: u64 = 1 << 28;
+
+/// Most camera samples per pixel: 2^24, so that sample indices stay exact
+/// in f32 and a typo cannot start a render of years.
+pub const MAX_SPP: u32 = 1 << 24;
+
+/// Longest `max_depth` given as a count; "unlimited" asks for no bound.
+pub const MAX_DEPTH: u32 = 1000;
+
+/// Most photons per radiance estimate (`k`).
+pub const MAX_K: u32 = 10_000;
+
+/// Most rays per final-gather point.
+pub const MAX_FINAL_GATHER_RAYS: u32 = 65_536;
+
+/// Most shadow rays per camera sample at a gather point.
+pub const MAX_DIRECT_SAMPLES: u32 = 1024;
+
+/// Command-line settings that replace the scene file's.
+#[derive(Debug, Clone, Default)]
+pub struct Overrides {
+    /// `--width`.
+    pub width: Option<u32>,
+    /// `--height`.
+    pub height: Option<u32>,
+    /// `--spp`.
+    pub spp: Option<u32>,
+    /// `--integrator`.
+    pub integrator: Option<String>,
+    /// `--seed`.
+    pub seed: Option<u64>,
+    /// `--global-photons`.
+    pub global_photons: Option<u64>,
+    /// `--caustic-photons`.
+    pub caustic_photons: Option<u64>,
+    /// `--k`.
+    pub k: Option<u32>,
+}
+
+pub(super) fn apply_overrides(desc: &mut SceneDesc, o: &Overrides) -> BTreeSet<&'static str> {
+    let mut keys = BTreeSet::new();
+    let mut set = |key: &'static str, present: bool| {
+        if present {
+            keys.insert(key);
+        }
+    };
+    set("width", o.width.is_some());
+    set("height", o.height.is_some());
+    set("spp", o.spp.is_some());
+    set("integrator", o.integrator.is_some());
+    set("seed", o.seed.is_some());
+    set("global", o.global_photons.is_some());
+    set("caustic", o.caustic_photons.is_some());
+    set("k", o.k.is_some());
+    let r = &mut desc.render;
+    r.width = o.width.unwrap_or(r.width);
+    r.height = o.height.unwrap_or(r.height);
+    r.spp = o.spp.unwrap_or(r.spp);
+    r.seed = o.seed.unwrap_or(r.seed);
+    if let Some(i) = &o.integrator {
+        r.integrator.clone_from(i);
+    }
+    let p = &mut desc.photons;
+    p.global = o.global_photons.unwrap_or(p.global);
+    p.caustic = o.caustic_photons.unwrap_or(p.caustic);
+    p.k = o.k.unwrap_or(p.k);
+    keys
+}
+
+/// A path-length key: a count of scattering events or "unlimited".
+fn depth(ctx: &Ctx, at: &[Key], d: &MaxDepthDesc) -> Result<u32> {
+    match d {
+        MaxDepthDesc::Events(n) => ctx.count(at, *n, 0, MAX_DEPTH),
+        MaxDepthDesc::Word(w) if w == "unlimited" => Ok(UNLIMITED_DEPTH),
+        MaxDepthDesc::Word(w) => Err(ctx
+            .err(at, format!("must be a count of scattering events (0 to {MAX_DEPTH}) or \"unlimited\", not \"{w}\""))),
+    }
+}
+
+/// What `[render]` says: the image, and the integrator's kind, sampling
+/// and `max_depth`.
+pub(super) struct RenderParts {
+    pub(super) image: ImageSettings,
+    pub(super) integrator: IntegratorKind,
+    pub(super) sampling: Sampling,
+    pub(super) max_depth: u32,
+}
+
+pub(super) fn render_settings(ctx: &Ctx, r: &RenderDesc) -> Result<RenderParts> {
+    let at = |key| [Key::Name("render"), Key::Name(key)];
+    let integrator = ctx.one_of(
+        &at("integrator"),
+        &r.integrator,
+        &[("photon", IntegratorKind::Photon), ("path", IntegratorKind::Path)],
+        &["sppm", "bdpt", "radiosity"],
+    )?;
+    if r.width == 0 {
+        return Err(ctx.err(&at("width"), "must be at least 1"));
+    }
+    if r.height == 0 {
+        return Err(ctx.err(&at("height"), "must be at least 1"));
+    }
+    let pixels = u64::from(r.width) * u64::from(r.height);
+    if pixels > MAX_PIXELS {
+        return Err(ctx.err(
+            &at("width"),
+            format!("image of {} x {} pixels is too large to allocate (limit {MAX_PIXELS} pixels)", r.width, r.height),
+        ));
+    }
+    let spp = ctx.count(&at("spp"), r.spp, 1, MAX_SPP)?;
+    let max_depth = depth(ctx, &at("max_depth"), &r.max_depth)?;
+    if r.medium.is_some() {
+        return Err(ctx.err(&at("medium"), "participating media are not supported yet"));
+    }
+    let radius = r.pixel_filter_radius.map(|v| ctx.positive(&at("pixel_filter_radius"), v)).transpose()?;
+    let filters =
+        [("box", PixelFilter::Box), ("tent", PixelFilter::Tent { radius: 1.0 }), ("tent-2x2", PixelFilter::Tent2x2)];
+    let pixel_filter = match ctx.one_of(&at("pixel_filter"), &r.pixel_filter, &filters, &[])? {
+        PixelFilter::Tent { .. } => PixelFilter::Tent { radius: radius.unwrap_or(1.0) },
+        other => other,
+    };
+    if radius.is_some() && !matches!(pixel_filter, PixelFilter::Tent { .. }) {
+        return Err(ctx.err(&at("pixel_filter_radius"), "only the \"tent\" filter takes a radius"));
+    }
+    let sampler = ctx.one_of(
+        &at("sampler"),
+        &r.sampler,
+        &[("sobol", SamplerKind::Sobol), ("independent", SamplerKind::Independent)],
+        &[],
+    )?;
+    Ok(RenderParts {
+        image: ImageSettings {
+            width: r.width,
+            height: r.height,
+            exposure: ctx.finite(&at("exposure"), r.exposure)?,
+            pixel_filter,
+        },
+        integrator,
+        sampling: Sampling { spp, seed: r.seed, sampler },
+        max_depth,
+    })
+}
+
+/// `[photons]`; `max_depth` is the default of its depth keys.
+pub(super) fn photon_settings(
+    ctx: &Ctx,
+    p: &PhotonsDesc,
+    bounds: (Vec3, Vec3),
+    max_depth: u32,
+) -> Result<PhotonSettings> {
+    let at = |key| [Key::Name("photons"), Key::Name(key)];
+    let k = ctx.count(&at("k"), p.k, 1, MAX_K)?;
+    for (key, n) in [("global", p.global), ("caustic", p.caustic), ("volume", p.volume)] {
+        if n > MAX_PHOTONS {
+            return Err(ctx.err(&at(key), format!("{n} photons is more than the {MAX_PHOTONS} a map may hold")));
+        }
+    }
+    let max_radius = match p.max_radius {
+        Some(r) => ctx.positive(&at("max_radius"), r)?,
+        None => 0.02 * (bounds.1 - bounds.0).length(),
+    };
+    let filter = ctx.one_of(
+        &at("filter"),
+        &p.filter,
+        &[("none", Filter::None), ("cone", Filter::Cone), ("gaussian", Filter::Gaussian)],
+        &[],
+    )?;
+    let gather =
+        ctx.one_of(&at("gather"), &p.gather, &[("final", Gather::Final), ("direct", Gather::GlobalEstimate)], &[])?;
+    let final_gather_rays = ctx.count(&at("final_gather_rays"), p.final_gather_rays, 1, MAX_FINAL_GATHER_RAYS)?;
+    let depth_or_max = |key, d: &Option<MaxDepthDesc>| d.as_ref().map_or(Ok(max_depth), |d| depth(ctx, &at(key), d));
+    Ok(PhotonSettings {
+        specular_depth: depth_or_max("specular_depth", &p.specular_depth)?,
+        final_gather_depth: depth_or_max("final_gather_depth", &p.final_gather_depth)?,
+        global: p.global,
+        caustic: p.caustic,
+        volume: p.volume,
+        k,
+        max_radius,
+        filter,
+        gather,
+        final_gather_rays,
+        precompute_irradiance: p.precompute_irradiance,
+        direct_samples: ctx.count(&at("direct_samples"), p.direct_samples, 1, MAX_DIRECT_SAMPLES)?,
+        irradiance_cache: p.irradiance_cache,
+        irradiance_cache_accuracy: {
+            let a = ctx.finite(&at("irradiance_cache_accuracy"), p.irradiance_cache_accuracy)?;
+            if !(0.01..=1.0).contains(&a) {
+                return Err(ctx.err(&at("irradiance_cache_accuracy"), format!("must lie in [0.01, 1], not {a}")));
+            }
+            a
+        },
+        irradiance_cache_rays: ctx.count(
+            &at("irradiance_cache_rays"),
+            p.irradiance_cache_rays,
+            16,
+            MAX_FINAL_GATHER_RAYS,
+        )?,
+    })
+}

@@ -82,6 +82,12 @@ pub struct Emission {
     /// The emitting surface (shape, triangle index) for area lights, so the
     /// photon's ray can leave it without hitting it.
     pub surface: Option<(u32, u32)>,
+    /// Area density of the origin (1 for a point light's single point;
+    /// over the emission disc for distant lights and the background).
+    pub pdf_pos: f32,
+    /// Solid-angle density of the direction given the origin (0 for a
+    /// distant light's single direction, a delta).
+    pub pdf_dir: f32,
 }
 
 /// Scene-wide facts lights need: shapes (for area lights) and the bounding
@@ -225,6 +231,8 @@ impl Light {
                     dir,
                     power: *emission * PI * g.area(),
                     surface: Some((*shape, sp.index)),
+                    pdf_pos: 1.0 / g.area(),
+                    pdf_dir: sampling::cosine_hemisphere_pdf(dir.dot(sp.n)),
                 })
             }
             Light::Point { position, intensity } => Some(Emission {
@@ -232,23 +240,35 @@ impl Light {
                 dir: sampling::uniform_sphere(u_dir),
                 power: 4.0 * PI * *intensity,
                 surface: None,
+                pdf_pos: 1.0,
+                pdf_dir: sampling::UNIFORM_SPHERE_PDF,
             }),
             Light::Spot { position, axis, intensity, cos_total, cos_start } => {
                 let dir = Frame::from_normal(*axis).to_world(sampling::uniform_cone(u_dir, *cos_total));
                 let fall = Self::spot_falloff(dir.dot(*axis), *cos_total, *cos_start);
                 let power = *intensity * fall * (2.0 * PI * (1.0 - cos_total));
-                (fall > 0.0).then_some(Emission { origin: *position, dir, power, surface: None })
+                let pdf_dir = sampling::uniform_cone_pdf(*cos_total);
+                (fall > 0.0).then_some(Emission { origin: *position, dir, power, surface: None, pdf_pos: 1.0, pdf_dir })
             }
             Light::Directional { dir, irradiance } => Some(Emission {
                 origin: disc_point(*dir),
                 dir: *dir,
                 power: *irradiance * PI * ctx.scene_radius * ctx.scene_radius,
                 surface: None,
+                pdf_pos: 1.0 / (PI * ctx.scene_radius * ctx.scene_radius),
+                pdf_dir: 0.0,
             }),
             Light::Background { radiance } => {
                 let dir = sampling::uniform_sphere(u_dir);
                 let area = PI * ctx.scene_radius * ctx.scene_radius;
-                Some(Emission { origin: disc_point(dir), dir, power: *radiance * area * 4.0 * PI, surface: None })
+                Some(Emission {
+                    origin: disc_point(dir),
+                    dir,
+                    power: *radiance * area * 4.0 * PI,
+                    surface: None,
+                    pdf_pos: 1.0 / area,
+                    pdf_dir: sampling::UNIFORM_SPHERE_PDF,
+                })
             }
         }
     }

@@ -40,8 +40,9 @@ pub struct LightVertex<'a> {
     /// Whether every scattering before this vertex was specular (a delta).
     pub only_specular: bool,
     /// Area density with which the previous vertex's sampling chose this
-    /// point (0 for the first vertex: lights give no emission densities
-    /// yet).
+    /// point: by the light's emission direction for the first vertex, by
+    /// the BSDF for the rest; 0 after a delta (a specular lobe, a distant
+    /// light's one direction), which no other strategy can sample.
     pub pdf_fwd: f32,
 }
 
@@ -61,6 +62,12 @@ pub struct Scattered {
 
 /// What a light path's vertices are reported to.
 pub trait LightSink {
+    /// Whether the sink reads the vertices' densities (`pdf_fwd`, and the
+    /// reverse densities of [`Scattered`]); a sink that does not (the photon
+    /// maps) spares the walk a BSDF density per bounce. Without them the
+    /// densities are reported as 0.
+    const NEEDS_DENSITIES: bool = false;
+
     /// The path meets a surface. `rng` is the path's stream: what the sink
     /// draws from it comes between the walker's draws, in a fixed order.
     fn vertex(&mut self, v: &LightVertex, rng: &mut Rng);
@@ -86,18 +93,26 @@ pub struct WalkLimits {
 /// `rng`. Russian roulette keeps the path with probability P = the max
 /// channel of the sampled weight (capped by `max_survival`) and scales its
 /// power by weight / P, so a surviving path's power stays comparable.
-pub fn walk(scene: &Scene, e: &Emission, mut power: Rgb, limits: WalkLimits, rng: &mut Rng, sink: &mut impl LightSink) {
+pub fn walk<S: LightSink>(
+    scene: &Scene,
+    e: &Emission,
+    mut power: Rgb,
+    limits: WalkLimits,
+    rng: &mut Rng,
+    sink: &mut S,
+) {
     let from_prim = e.surface.map_or(NO_PRIM, |(shape, index)| scene.accel().slot_of(shape, index));
     let mut ray = Ray { origin: e.origin, dir: e.dir, t_max: f32::INFINITY, from_prim };
     let mut bounces = 0u32;
     let mut history = Lobe::default();
     let mut only_specular = true;
-    let mut pdf_dir = 0.0f32;
+    let mut pdf_dir = e.pdf_dir;
     loop {
         let Some(hit) = scene.intersect(&ray) else { return };
         let material = scene.material(&hit);
         let toward_light = -ray.dir;
-        let pdf_fwd = pdf_dir * toward_light.dot(hit.shading.ng).abs() / (hit.t * hit.t);
+        let pdf_fwd =
+            if S::NEEDS_DENSITIES { pdf_dir * toward_light.dot(hit.shading.ng).abs() / (hit.t * hit.t) } else { 0.0 };
         sink.vertex(
             &LightVertex { hit: &hit, material, toward_light, power, bounces, history, only_specular, pdf_fwd },
             rng,
@@ -108,7 +123,11 @@ pub fn walk(scene: &Scene, e: &Emission, mut power: Rgb, limits: WalkLimits, rng
         bounces += 1;
         let (u, u_lobe) = (rng.vec2(), rng.f32());
         let Some(s) = material.sample(&hit.shading, toward_light, u, u_lobe, Transport::Importance) else { return };
-        let pdf_rev = if s.lobe.is_specular() { 0.0 } else { material.pdf(&hit.shading, s.wi, toward_light) };
+        let pdf_rev = if S::NEEDS_DENSITIES && !s.lobe.is_specular() {
+            material.pdf(&hit.shading, s.wi, toward_light)
+        } else {
+            0.0
+        };
         if !sink.scattered(&Scattered { lobe: s.lobe, pdf_fwd: s.pdf, pdf_rev }) {
             return;
         }
@@ -226,6 +245,59 @@ mod tests {
             .collect();
         let (p, sp) = stats(&plain);
         assert!((p - c).abs() > 5.0 * (sp * sp + sc * sc).sqrt(), "uncorrected {p} should differ from {c}");
+    }
+
+    /// The first vertex's density: a point light of uniform directions at
+    /// height h over a plane gives (1 / 4 pi) cos / d^2 at the hit.
+    #[test]
+    fn first_vertex_density_is_the_lights_in_area_measure() {
+        let text = r#"
+[camera]
+position = [0, 0, 5]
+look_at = [0, 0, 0]
+[materials.m]
+type = "diffuse"
+albedo = [0.5, 0.5, 0.5]
+[[shapes]]
+type = "quad"
+origin = [-50, -50, 0]
+edge_u = [100, 0, 0]
+edge_v = [0, 100, 0]
+material = "m"
+[[lights]]
+type = "point"
+position = [0, 0, 2]
+intensity = [1, 1, 1]
+"#;
+        let loaded = crate::scene::parse(std::path::Path::new("inline.toml"), text, &Default::default()).unwrap();
+        let scene = &loaded.scene;
+        struct First(Vec<(Vec3, f32)>);
+        impl LightSink for First {
+            const NEEDS_DENSITIES: bool = true;
+
+            fn vertex(&mut self, v: &LightVertex, _rng: &mut Rng) {
+                if v.bounces == 0 {
+                    self.0.push((v.hit.p, v.pdf_fwd));
+                }
+            }
+            fn scattered(&mut self, _s: &Scattered) -> bool {
+                false
+            }
+        }
+        let mut sink = First(Vec::new());
+        let limits = WalkLimits { max_depth: 5, max_survival: 1.0 };
+        let ctx = scene.light_context();
+        for i in 0..200 {
+            let mut rng = Rng::new(3, Pass::Test, i, 0);
+            let e = scene.lights[0].sample_le(&ctx, rng.vec2(), rng.vec2()).unwrap();
+            walk(scene, &e, e.power, limits, &mut rng, &mut sink);
+        }
+        assert!(sink.0.len() > 50, "{} photons reached the plane", sink.0.len());
+        for (p, pdf) in &sink.0 {
+            let d2 = (*p - Vec3::new(0.0, 0.0, 2.0)).length_squared();
+            let expect = 2.0 / d2.sqrt() / d2 / (4.0 * std::f32::consts::PI);
+            assert!((pdf - expect).abs() <= 1e-4 * expect, "{pdf} vs {expect} at {p}");
+        }
     }
 
     #[test]

@@ -242,6 +242,7 @@ fn emit(scene: &Scene, aim: &Aim, n: u64, rng: &mut Rng) -> Option<(Emission, Rg
     let ctx = scene.light_context();
     let (mut u_pos, mut u_dir) = (rng.vec2(), rng.vec2());
     let mut scale = 1.0;
+    let mut restricted = None;
     if let Some(map) = &aim.maps[li] {
         let u = map.sample(rng)?;
         match map.restricts {
@@ -249,8 +250,16 @@ fn emit(scene: &Scene, aim: &Aim, n: u64, rng: &mut Rng) -> Option<(Emission, Rg
             Restricts::Position => u_pos = u,
         }
         scale = map.fraction;
+        restricted = Some(map.restricts);
     }
-    let e = light.sample_le(&ctx, u_pos, u_dir)?;
+    let mut e = light.sample_le(&ctx, u_pos, u_dir)?;
+    // A projection map draws from its marked cells only: the density of
+    // what it restricts rises by 1 / fraction.
+    match restricted {
+        Some(Restricts::Direction) => e.pdf_dir /= scale,
+        Some(Restricts::Position) => e.pdf_pos /= scale,
+        None => {}
+    }
     let power = e.power * (scale / (n as f32 * p));
     Some((e, power))
 }

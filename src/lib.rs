@@ -22,6 +22,7 @@ pub mod light;
 pub mod lightpath;
 pub mod material;
 pub mod math;
+pub mod medium;
 pub mod metrics;
 pub mod photon;
 pub mod pixel_filter;

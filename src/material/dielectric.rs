@@ -11,7 +11,7 @@
 
 use super::{BsdfSample, Lobe, Shading, Transport, fresnel};
 use crate::color::Rgb;
-use crate::math::{Vec3, reflect};
+use crate::math::Vec3;
 
 /// How a dielectric computes its reflectance.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -44,25 +44,13 @@ impl Dielectric {
             FresnelModel::Schlick => fresnel::schlick(cos_o, eta_i, eta_t),
         };
         if u_lobe < f {
-            return Some(BsdfSample {
-                wi: reflect(wo, n),
-                weight: Rgb::ONE,
-                pdf: f,
-                lobe: Lobe::SPECULAR_REFLECTION,
-                radiance_scale: 1.0,
-            });
+            return Some(BsdfSample::mirror(wo, n, Rgb::ONE, f));
         }
         // f < 1 here, so Snell gives a direction, except when rounding puts
         // the ray exactly at the critical angle: then it is total internal
         // reflection after all (weight 1, as the lobe pdf is not divided out).
         let Some(wi) = fresnel::refract(wo, n, eta_i / eta_t) else {
-            return Some(BsdfSample {
-                wi: reflect(wo, n),
-                weight: Rgb::ONE,
-                pdf: 1.0 - f,
-                lobe: Lobe::SPECULAR_REFLECTION,
-                radiance_scale: 1.0,
-            });
+            return Some(BsdfSample::mirror(wo, n, Rgb::ONE, 1.0 - f));
         };
         let scale = match mode {
             Transport::Radiance => (eta_i / eta_t) * (eta_i / eta_t),

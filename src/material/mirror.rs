@@ -1,9 +1,9 @@
 //! A perfect mirror: a single delta lobe in the reflected direction, scaled
 //! by the reflectance.
 
-use super::{BsdfSample, Lobe, Shading};
+use super::{BsdfSample, Shading};
 use crate::color::Rgb;
-use crate::math::{Vec3, reflect};
+use crate::math::Vec3;
 
 /// A perfect specular reflector.
 #[derive(Debug, Clone)]
@@ -14,13 +14,7 @@ pub struct Mirror {
 
 impl Mirror {
     pub(super) fn sample(&self, sh: &Shading, wo: Vec3) -> BsdfSample {
-        BsdfSample {
-            wi: reflect(wo, sh.facing(wo)),
-            weight: self.reflectance,
-            pdf: 1.0,
-            lobe: Lobe::SPECULAR_REFLECTION,
-            radiance_scale: 1.0,
-        }
+        BsdfSample::mirror(wo, sh.facing(wo), self.reflectance, 1.0)
     }
 }
 

@@ -134,6 +134,21 @@ impl std::ops::BitOr for Lobe {
     }
 }
 
+impl BsdfSample {
+    /// A mirror reflection of `wo` about `n` (a delta lobe) of weight
+    /// `weight`, chosen with probability `pdf`.
+    #[must_use]
+    pub fn mirror(wo: Vec3, n: Vec3, weight: Rgb, pdf: f32) -> Self {
+        BsdfSample {
+            wi: crate::math::reflect(wo, n),
+            weight,
+            pdf,
+            lobe: Lobe::SPECULAR_REFLECTION,
+            radiance_scale: 1.0,
+        }
+    }
+}
+
 /// A surface's reflectance model.
 #[derive(Debug, Clone)]
 pub enum Material {

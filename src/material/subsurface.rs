@@ -20,7 +20,7 @@
 use super::{BsdfSample, Lobe, Shading, fresnel};
 use crate::color::Rgb;
 use crate::material::dipole::DipoleRgb;
-use crate::math::{Frame, Vec2, Vec3, reflect};
+use crate::math::{Frame, Vec2, Vec3};
 use crate::sampling::cosine_hemisphere;
 
 /// The subsurface model.
@@ -58,22 +58,10 @@ impl Subsurface {
         if !photon {
             // Camera paths: the specular part only (the diffusion term is
             // added by the integrator).
-            return Some(BsdfSample {
-                wi: reflect(wo, n),
-                weight: Rgb::splat(f),
-                pdf: 1.0,
-                lobe: Lobe::SPECULAR_REFLECTION,
-                radiance_scale: 1.0,
-            });
+            return Some(BsdfSample::mirror(wo, n, Rgb::splat(f), 1.0));
         }
         if u_lobe < f {
-            return Some(BsdfSample {
-                wi: reflect(wo, n),
-                weight: Rgb::ONE,
-                pdf: f,
-                lobe: Lobe::SPECULAR_REFLECTION,
-                radiance_scale: 1.0,
-            });
+            return Some(BsdfSample::mirror(wo, n, Rgb::ONE, f));
         }
         let wi = Frame::from_normal(n).to_world(cosine_hemisphere(u));
         let pdf = (1.0 - f) * wi.dot(n) * std::f32::consts::FRAC_1_PI;

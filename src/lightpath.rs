@@ -170,6 +170,13 @@ mod tests {
     use crate::material::Diffuse;
     use crate::sampling::{Pass, uniform_sphere};
 
+    /// A white Lambertian surface whose shading normal is tilted 22
+    /// degrees off its geometric normal +z.
+    fn tilted_lambert() -> (Shading, Material) {
+        let sh = Shading { n: Vec3::new(0.4, 0.0, 1.0).normalize(), ng: Vec3::Z };
+        (sh, Material::Diffuse(Diffuse { albedo: Rgb::ONE }))
+    }
+
     /// Lambertian scattering with a tilted shading normal: the adjoint
     /// correction makes light transport reciprocal. The flux carried from
     /// direction a into direction b by a light path (weight times
@@ -179,10 +186,8 @@ mod tests {
     /// f(a, b) |a . Ns| |b . Ng| / |a . Ng|.
     #[test]
     fn adjoint_weight_is_the_transposed_bsdf() {
-        let ng = Vec3::Z;
-        let ns = Vec3::new(0.4, 0.0, 1.0).normalize();
-        let sh = Shading { n: ns, ng };
-        let m = Material::Diffuse(Diffuse { albedo: Rgb::ONE });
+        let (sh, m) = tilted_lambert();
+        let (ns, ng) = (sh.n, sh.ng);
         let toward_light = Vec3::new(-0.6, 0.3, 0.5).normalize();
         let mut rng = Rng::new(5, Pass::Test, 0, 0);
         for _ in 0..1000 {
@@ -206,10 +211,8 @@ mod tests {
     /// Tolerance: 5 combined standard errors.
     #[test]
     fn light_and_camera_paths_carry_the_same_flux_at_shading_normals() {
-        let ng = Vec3::Z;
-        let ns = Vec3::new(0.4, 0.0, 1.0).normalize();
-        let sh = Shading { n: ns, ng };
-        let m = Material::Diffuse(Diffuse { albedo: Rgb::ONE });
+        let (sh, m) = tilted_lambert();
+        let (ns, ng) = (sh.n, sh.ng);
         let a = Vec3::new(-0.6, 0.3, 0.5).normalize();
         let mut rng = Rng::new(6, Pass::Test, 0, 0);
         let n = 200_000;

@@ -5,7 +5,10 @@
 //! deviation across seeds) of the image's mean luminance with pixels
 //! clamped at 1 (`metrics::clamped_mean_luminance`: lights count as 1).
 //!
-//! cargo run --release --example scene_expectations
+//! cargo run --release --example scene_expectations [SCENE.toml...]
+//!
+//! With scene file names, only those scenes' lines are rewritten (the
+//! others are kept as they are).
 //!
 //! Run it after any change that should change what a scene looks like
 //! (a scene file, a fix of an estimator's bias) and say why in the commit.
@@ -32,9 +35,19 @@ fn main() {
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
         .collect();
     paths.sort();
+    let only: Vec<String> = std::env::args().skip(1).collect();
+    let old = std::fs::read_to_string(root.join("tests/data/scene-means.csv")).unwrap_or_default();
     let mut csv = String::from("# scene,width,height,spp,seeds,mean_clamped_luminance,sd_across_seeds\n");
     csv += "# written by: cargo run --release --example scene_expectations\n";
     for path in &paths {
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        if !only.is_empty() && !only.contains(&name) {
+            if let Some(line) = old.lines().find(|l| l.split(',').next() == Some(name.as_str())) {
+                csv += line;
+                csv.push('\n');
+            }
+            continue;
+        }
         let means: Vec<f64> = (1..=SEEDS)
             .map(|seed| {
                 let o = Overrides {
@@ -54,7 +67,6 @@ fn main() {
         let n = means.len() as f64;
         let mean = means.iter().sum::<f64>() / n;
         let sd = (means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
-        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         eprintln!("{name}: mean {mean:.6}, sd {sd:.6}");
         let _ = writeln!(csv, "{name},{WIDTH},{HEIGHT},{SPP},{SEEDS},{mean:.8},{sd:.8}");
     }

@@ -1,7 +1,8 @@
-//! The camera: a pinhole or a thin lens, with a vertical field of view,
-//! looking from `position` at `look_at` with `up` roughly up. Rays may
-//! start a `near` distance along their unit direction (smallpt starts its
-//! camera rays 140 units out, past a wall the eye stands behind).
+//! The camera: a pinhole or a thin lens with a vertical field of view, or
+//! an orthographic projection of a given width, looking from `position`
+//! at `look_at` with `up` roughly up. Rays may start a `near` distance
+//! along their unit direction (smallpt starts its camera rays 140 units
+//! out, past a wall the eye stands behind).
 
 use crate::math::{Ray, Vec2, Vec3};
 use crate::sampling::concentric_disk;
@@ -22,6 +23,9 @@ pub struct Camera {
     height: f32,
     /// Distance along each ray's unit direction where it starts.
     near: f32,
+    /// For an orthographic camera, the width of the view in scene units
+    /// (parallel rays along `forward`); `None`: perspective.
+    ortho_width: Option<f32>,
 }
 
 impl Camera {
@@ -55,7 +59,16 @@ impl Camera {
             width: width as f32,
             height: height as f32,
             near: 0.0,
+            ortho_width: None,
         }
+    }
+
+    /// The same camera made orthographic: parallel rays along the view
+    /// direction from a film `width` scene units wide (its height follows
+    /// the image's aspect), centred on the position.
+    #[must_use]
+    pub fn orthographic(self, width: f32) -> Self {
+        Camera { ortho_width: Some(width), aperture: 0.0, ..self }
     }
 
     /// The same camera with its rays starting `near` (>= 0) along their
@@ -65,11 +78,15 @@ impl Camera {
         Camera { near, ..self }
     }
 
-    /// The angle a pixel subtends at the image centre (radians): times a
-    /// distance, the size of a pixel's footprint there.
+    /// The size of a pixel's footprint at `distance` along a ray: the
+    /// angle a pixel subtends at the image centre times the distance, or
+    /// an orthographic camera's fixed pixel width.
     #[must_use]
-    pub fn pixel_angle(&self) -> f32 {
-        2.0 * self.tan_half / self.height
+    pub fn pixel_footprint(&self, distance: f32) -> f32 {
+        match self.ortho_width {
+            Some(w) => w / self.width,
+            None => 2.0 * self.tan_half / self.height * distance,
+        }
     }
 
     /// The eye point.
@@ -82,6 +99,12 @@ impl Camera {
     /// top-left corner), with lens sample `lens` in [0,1)^2.
     #[must_use]
     pub fn ray(&self, film: Vec2, lens: Vec2) -> Ray {
+        if let Some(w) = self.ortho_width {
+            let x = (film.x / self.width - 0.5) * w;
+            let y = (0.5 - film.y / self.height) * w / self.aspect;
+            let origin = self.position + x * self.right + y * self.up;
+            return Ray::new(origin + self.near * self.forward, self.forward);
+        }
         let x = (2.0 * film.x / self.width - 1.0) * self.aspect * self.tan_half;
         let y = (1.0 - 2.0 * film.y / self.height) * self.tan_half;
         let d = self.forward + x * self.right + y * self.up;
@@ -106,9 +129,17 @@ impl Camera {
         if z <= 0.0 {
             return None;
         }
-        let x = v.dot(self.right) / (z * self.aspect * self.tan_half);
-        let y = v.dot(self.up) / (z * self.tan_half);
-        let film = Vec2::new((x + 1.0) * 0.5 * self.width, (1.0 - y) * 0.5 * self.height);
+        let film = match self.ortho_width {
+            Some(w) => Vec2::new(
+                (v.dot(self.right) / w + 0.5) * self.width,
+                (0.5 - v.dot(self.up) * self.aspect / w) * self.height,
+            ),
+            None => {
+                let x = v.dot(self.right) / (z * self.aspect * self.tan_half);
+                let y = v.dot(self.up) / (z * self.tan_half);
+                Vec2::new((x + 1.0) * 0.5 * self.width, (1.0 - y) * 0.5 * self.height)
+            }
+        };
         (film.x >= 0.0 && film.y >= 0.0 && film.x < self.width && film.y < self.height).then_some(film)
     }
 }
@@ -129,6 +160,19 @@ mod tests {
         let film = cam.project(p).unwrap();
         let back = cam.ray(film, Vec2::ZERO);
         assert!(back.dir.cross((p - back.origin).normalize()).length() < 1e-5);
+    }
+
+    #[test]
+    fn orthographic_rays_are_parallel_and_projection_inverts_them() {
+        let cam =
+            Camera::new(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 40.0, 0.0, 5.0, 200, 100).orthographic(4.0);
+        let corner = cam.ray(Vec2::new(0.0, 0.0), Vec2::ZERO);
+        assert_eq!(corner.dir, -Vec3::Z);
+        assert!((corner.origin - Vec3::new(-2.0, 1.0, 5.0)).length() < 1e-6);
+        let film = Vec2::new(37.5, 80.25);
+        let r = cam.ray(film, Vec2::ZERO);
+        assert!((cam.project(r.at(3.0)).unwrap() - film).length() < 1e-3);
+        assert!((cam.pixel_footprint(100.0) - 0.02).abs() < 1e-7);
     }
 
     #[test]

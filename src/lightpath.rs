@@ -6,6 +6,18 @@
 //! roulette, the depth limit, the vertices' densities, and the one
 //! correction light-carried quantities need at shading normals.
 //!
+//! In participating media the walker samples each segment's free flight
+//! (delta tracking in grids; one channel per path draws the distances in
+//! chromatic media, with the spectral MIS of [`SpectralMis`]) and reports
+//! a scattering there to the sink as a [`MediumVertex`], then continues by
+//! the phase function. A scattering is an event like a bounce: the walk
+//! makes at most `max_depth` of them. A photon that scatters goes on with
+//! the probability that keeps its mean power (the albedo in a grey medium,
+//! where its power then stays unchanged; in a chromatic one the mean of
+//! its channels weighted by the free flight over their plain mean), and
+//! each channel is scaled by its weight over that probability. Null
+//! boundaries are passed without counting.
+//!
 //! Shading normals make a BSDF non-symmetric for light paths (Veach 1997,
 //! section 5.3). With this project's weight convention, f |wi . Ns| / pdf,
 //! a light path scattered at a vertex from `toward_light` (the direction
@@ -19,8 +31,9 @@ use crate::color::{Rgb, luminance};
 use crate::light::Emission;
 use crate::material::{Lobe, Material, Shading, Transport};
 use crate::math::{NO_PRIM, Ray, Vec3};
+use crate::medium::SpectralMis;
 use crate::sampling::Rng;
-use crate::scene::{Hit, Scene, spawn};
+use crate::scene::{Hit, Passed, Scene, spawn};
 
 /// A light path meeting a surface.
 #[derive(Debug, Clone, Copy)]
@@ -44,6 +57,25 @@ pub struct LightVertex<'a> {
     /// the BSDF for the rest; 0 after a delta (a specular lobe, a distant
     /// light's one direction), which no other strategy can sample.
     pub pdf_fwd: f32,
+}
+
+/// A light path scattering inside a medium.
+#[derive(Debug, Clone, Copy)]
+pub struct MediumVertex {
+    /// Where.
+    pub p: Vec3,
+    /// Unit direction back along the path (toward the light).
+    pub toward_light: Vec3,
+    /// The power (flux) the path carries on from here: after the
+    /// scattering's survival test (so the stored photons' density is that
+    /// of scattering events, sigma_s times the fluence).
+    pub power: Rgb,
+    /// Scattering events before this one (0: straight from the light).
+    pub bounces: u32,
+    /// Whether every scattering before this one was specular.
+    pub only_specular: bool,
+    /// The medium's index in the scene.
+    pub medium: u32,
 }
 
 /// A light path's scattering at a vertex, after the BSDF was sampled.
@@ -77,6 +109,11 @@ pub trait LightSink {
     fn scattered(&mut self, _s: &Scattered) -> bool {
         true
     }
+
+    /// The path scattered in a medium; return false to end it there.
+    fn medium_vertex(&mut self, _v: &MediumVertex, _rng: &mut Rng) -> bool {
+        true
+    }
 }
 
 /// Limits of a walk.
@@ -88,27 +125,77 @@ pub struct WalkLimits {
     pub max_survival: f32,
 }
 
-/// Walk the light path that leaves a light as `e` carrying `power`,
-/// reporting each surface vertex to `sink`. Every random number comes from
-/// `rng`. Russian roulette keeps the path with probability P = the max
-/// channel of the sampled weight (capped by `max_survival`) and scales its
-/// power by weight / P, so a surviving path's power stays comparable.
+/// Walk the light path that leaves a light as `e` carrying `power`, in
+/// `medium` where it starts, reporting each surface vertex and each
+/// medium scattering to `sink`. Every random number comes from `rng`.
+/// Russian roulette keeps the path with probability P = the max channel
+/// of the sampled weight (capped by `max_survival`) and scales its power
+/// by weight / P, so a surviving path's power stays comparable.
 pub fn walk<S: LightSink>(
     scene: &Scene,
     e: &Emission,
     mut power: Rgb,
+    medium: Option<u32>,
     limits: WalkLimits,
     rng: &mut Rng,
     sink: &mut S,
 ) {
     let from_prim = e.surface.map_or(NO_PRIM, |(shape, index)| scene.accel().slot_of(shape, index));
     let mut ray = Ray { origin: e.origin, dir: e.dir, t_max: f32::INFINITY, from_prim };
+    let mut medium = medium;
     let mut bounces = 0u32;
     let mut history = Lobe::default();
     let mut only_specular = true;
     let mut pdf_dir = e.pdf_dir;
+    // Drawn only where media exist (a vacuum scene keeps its streams).
+    let mut spectral = SpectralMis::new(if scene.media.is_empty() { 0.0 } else { rng.f32() });
     loop {
-        let Some(hit) = scene.intersect(&ray) else { return };
+        let mut scattered_at = None;
+        let passed = scene.pass(ray, medium, |r, end, m| {
+            let f = scene.media[m as usize].sample_distance(r, end, spectral.channel, rng);
+            let weight = spectral.weigh(&f);
+            if f.scattered {
+                scattered_at = Some((r.at(f.t), m, weight));
+                return false;
+            }
+            power *= weight;
+            power != Rgb::ZERO
+        });
+        let hit = match passed {
+            Passed::Surface(hit) => hit,
+            Passed::Escaped => return,
+            Passed::Stopped => {
+                let Some((p, m, weight)) = scattered_at else { return };
+                // The event would be one more than max_depth allows.
+                if bounces >= limits.max_depth {
+                    return;
+                }
+                // Scatter with the probability that keeps the photon's mean
+                // power: the albedo in a grey medium (its power unchanged),
+                // the mean of the weighted channels over the mean of the
+                // channels in a chromatic one (so no channel's power can
+                // run away). Capped like surface roulette: with "unlimited"
+                // depth a photon lost in endless non-absorbing fog still ends.
+                let before = power.element_sum();
+                let survive = if before > 0.0 { (power * weight).element_sum() / before } else { 0.0 };
+                let survive = survive.min(limits.max_survival);
+                if survive <= 0.0 || rng.f32() >= survive {
+                    return;
+                }
+                power *= weight / survive;
+                let v = MediumVertex { p, toward_light: -ray.dir, power, bounces, only_specular, medium: m };
+                if !sink.medium_vertex(&v, rng) {
+                    return;
+                }
+                bounces += 1;
+                only_specular = false;
+                let (wi, pdf) = scene.media[m as usize].phase().sample(ray.dir, rng.vec2());
+                pdf_dir = pdf;
+                ray = Ray::new(p, wi);
+                medium = Some(m);
+                continue;
+            }
+        };
         let material = scene.material(&hit);
         let toward_light = -ray.dir;
         let pdf_fwd =
@@ -143,6 +230,7 @@ pub fn walk<S: LightSink>(
             return;
         }
         pdf_dir = if s.lobe.is_specular() { 0.0 } else { s.pdf };
+        medium = scene.medium_after(&hit, s.wi);
         ray = spawn(&hit, s.wi);
     }
 }
@@ -293,7 +381,7 @@ intensity = [1, 1, 1]
         for i in 0..200 {
             let mut rng = Rng::new(3, Pass::Test, i, 0);
             let e = scene.lights[0].sample_le(&ctx, rng.vec2(), rng.vec2()).unwrap();
-            walk(scene, &e, e.power, limits, &mut rng, &mut sink);
+            walk(scene, &e, e.power, None, limits, &mut rng, &mut sink);
         }
         assert!(sink.0.len() > 50, "{} photons reached the plane", sink.0.len());
         for (p, pdf) in &sink.0 {

@@ -82,8 +82,11 @@ pub struct PhotonMaps {
     pub global: MapReport,
     /// Caustic map.
     pub caustic: MapReport,
-    /// Volume map.
+    /// Volume map (multiple scattering in media).
     pub volume: MapReport,
+    /// Volume caustic map (L S+ V), filled by the same photons as the
+    /// volume map (its `emitted` is theirs).
+    pub volume_caustic: MapReport,
 }
 
 /// One photon map.

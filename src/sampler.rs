@@ -142,6 +142,16 @@ impl Sampler {
         to_unit(owen_scramble(i.reverse_bits(), self.hash(d, 2)))
     }
 
+    /// A random stream of its own, for work whose number of draws varies
+    /// from sample to sample (tracking through a density grid), keyed by
+    /// this sample and its next dimension, which it uses up: the draws
+    /// after it stay in step whatever the stream was asked for.
+    pub fn stream(&mut self) -> Rng {
+        let d = self.dimension;
+        self.dimension += 1;
+        Rng::from_key(mix64(self.key ^ (u64::from(d) << 40 | 0x5eed)), u64::from(self.index))
+    }
+
     /// The next two dimensions, uniform in [0, 1)^2.
     pub fn get_2d(&mut self) -> Vec2 {
         if let Some(r) = &mut self.random {

@@ -31,6 +31,8 @@ pub enum Pass {
     Subsurface = 6,
     /// Irradiance-cache records.
     IrradianceCache = 7,
+    /// Volume-caustic-map photons.
+    VolumeCausticPhotons = 8,
 }
 
 /// SplitMix64 finaliser: a bijective, well-mixing hash of a 64-bit word.

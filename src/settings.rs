@@ -89,6 +89,8 @@ pub struct PhotonSettings {
     pub caustic: u64,
     /// Photons emitted for the volume map.
     pub volume: u64,
+    /// Photons emitted (aimed at specular objects) for the volume caustic map.
+    pub volume_caustic: u64,
     /// Photons per radiance estimate.
     pub k: u32,
     /// Largest gather radius.
@@ -116,6 +118,24 @@ pub struct PhotonSettings {
     pub irradiance_cache_accuracy: f32,
     /// Rays per irradiance record.
     pub irradiance_cache_rays: u32,
+    /// Photons per volume estimate (the march's k nearest; the beam
+    /// radii's k-th neighbour).
+    pub volume_k: u32,
+    /// Largest volume gather radius.
+    pub volume_max_radius: f32,
+    /// How camera rays gather the volume maps.
+    pub volume_estimate: VolumeEstimate,
+    /// The ray march's step length.
+    pub volume_step: f32,
+}
+
+/// How rays through media gather the volume photon maps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VolumeEstimate {
+    /// The beam radiance estimate (Jarosz, Zwicker and Jensen 2008).
+    Beam,
+    /// Jensen's ray march of point estimates.
+    March,
 }
 
 impl PhotonSettings {

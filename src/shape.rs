@@ -277,6 +277,42 @@ impl Mesh {
         Triangle::new(p(a), p(b), p(c))
     }
 
+    /// Whether the mesh is closed and which way it faces: `Some(1.0)` when
+    /// every edge is shared by exactly two triangles that run it in
+    /// opposite directions (a watertight, consistently wound surface) and
+    /// the counter-clockwise fronts face out (positive signed volume),
+    /// `Some(-1.0)` when they face in, `None` when it is not closed.
+    /// Vertices are matched by position, so a mesh whose faces repeat
+    /// their corners (split for normals) counts as closed too.
+    #[must_use]
+    pub fn closed_orientation(&self) -> Option<f32> {
+        use std::collections::HashMap;
+        let key = |i: u32| self.positions[i as usize].to_array().map(f32::to_bits);
+        let mut edges: HashMap<([u32; 3], [u32; 3]), i32> = HashMap::new();
+        for t in &self.triangles {
+            for k in 0..3 {
+                let (a, b) = (key(t[k]), key(t[(k + 1) % 3]));
+                let count = edges.entry((a, b)).or_insert(0);
+                *count += 1;
+                if *count > 1 {
+                    return None;
+                }
+            }
+        }
+        if edges.keys().any(|(a, b)| !edges.contains_key(&(*b, *a))) {
+            return None;
+        }
+        let volume: f64 = self
+            .triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| self.positions[i as usize].as_dvec3());
+                a.dot(b.cross(c))
+            })
+            .sum();
+        Some(if volume >= 0.0 { 1.0 } else { -1.0 })
+    }
+
     /// Triangle `i` in intersection form.
     #[must_use]
     pub fn triangle(&self, i: usize) -> Triangle {
@@ -382,6 +418,19 @@ impl Geometry {
         }
     }
 
+    /// Whether the surface bounds a volume, and the sign of its front
+    /// normals relative to the outward direction: 1 for a sphere, a
+    /// closed mesh's [`Mesh::closed_orientation`], `None` for a quad or an
+    /// open mesh.
+    #[must_use]
+    pub fn closed_orientation(&self) -> Option<f32> {
+        match self {
+            Geometry::Sphere(_) => Some(1.0),
+            Geometry::Quad(_) => None,
+            Geometry::Mesh(m) => m.closed_orientation(),
+        }
+    }
+
     /// Surface area.
     #[must_use]
     pub fn area(&self) -> f32 {
@@ -474,6 +523,32 @@ fn area_to_solid_angle(pdf_area: f32, x: Vec3, p: Vec3, n: Vec3) -> Option<f32> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The unit cube [0,1]^3 as 12 triangles, counter-clockwise seen from
+    /// outside.
+    fn cube() -> Mesh {
+        let positions = (0..8).map(|i| Vec3::new((i & 1) as f32, (i >> 1 & 1) as f32, (i >> 2) as f32)).collect();
+        // Each face's corners counter-clockwise from outside.
+        let faces = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+        let triangles = faces.iter().flat_map(|f| [[f[0], f[1], f[2]], [f[0], f[2], f[3]]]).collect();
+        Mesh::new(positions, Vec::new(), triangles).unwrap()
+    }
+
+    #[test]
+    fn closed_meshes_are_told_from_open_ones_and_their_facing_found() {
+        let c = cube();
+        assert_eq!(c.closed_orientation(), Some(1.0));
+        let flipped =
+            Mesh::new(c.positions.clone(), Vec::new(), c.triangles.iter().map(|t| [t[0], t[2], t[1]]).collect());
+        assert_eq!(flipped.unwrap().closed_orientation(), Some(-1.0));
+        let open = Mesh::new(c.positions.clone(), Vec::new(), c.triangles[1..].to_vec()).unwrap();
+        assert_eq!(open.closed_orientation(), None);
+        // One face wound the wrong way: every edge is shared, but not oppositely.
+        let mut bad = c.triangles.clone();
+        bad[0] = [bad[0][0], bad[0][2], bad[0][1]];
+        assert_eq!(Mesh::new(c.positions.clone(), Vec::new(), bad).unwrap().closed_orientation(), None);
+        assert_eq!(Geometry::Sphere(Sphere::new(DVec3::ZERO, 1.0)).closed_orientation(), Some(1.0));
+    }
 
     /// Reference ray-sphere distance in f64 with the textbook formula.
     fn sphere_t_f64(c: [f64; 3], r: f64, o: [f64; 3], d: [f64; 3]) -> f64 {

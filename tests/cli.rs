@@ -68,7 +68,7 @@ fn images_in(dir: &Path) -> Vec<PathBuf> {
     std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().path())
-        .filter(|p| !matches!(p.extension().and_then(|e| e.to_str()), Some("toml" | "obj")))
+        .filter(|p| !matches!(p.extension().and_then(|e| e.to_str()), Some("toml" | "obj" | "vol")))
         .collect()
 }
 
@@ -194,7 +194,45 @@ fn unsupported_features_are_rejected_not_ignored() {
     let s = replace("type = \"diffuse\"", "type = \"cook-torrance\"\nroughness = -0.2");
     rejects(&s, &[], &[], &["bad.toml:11:", "roughness"]);
     let s = replace("material = \"m\"", "material = \"m\"\ninterior = \"fog\"");
-    rejects(&s, &[], &[], &["bad.toml:16:12", "not supported yet"]);
+    rejects(&s, &[], &[], &["bad.toml:16:12", "unknown medium \"fog\""]);
+}
+
+/// Media: an interior on a shape that is not closed, a homogeneous fog
+/// filling a scene lit by a directional light, and grid files that are
+/// not what they claim each fail with one located line.
+#[test]
+fn bad_media_are_refused_with_their_place() {
+    let fog = "[media.fog]\ntype = \"homogeneous\"\nsigma_a = [0.1, 0.1, 0.1]\nsigma_s = [0.5, 0.5, 0.5]\n";
+    let quad = GOOD.replace(
+        "type = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"m\"",
+        "type = \"quad\"\norigin = [0, 0, 0]\nedge_u = [1, 0, 0]\nedge_v = [0, 1, 0]\nmaterial = \"m\"\ninterior = \"fog\"",
+    ) + fog;
+    rejects(&quad, &[], &[], &["bad.toml:17:12", "a quad is not closed"]);
+    let sun = GOOD.replace("[render]", "[render]\nmedium = \"fog\"").replace(
+        "type = \"point\"\nposition = [0, 2, 2]\nintensity = [1, 1, 1]",
+        "type = \"directional\"\ndirection = [0, -1, 0]\nirradiance = [1, 1, 1]",
+    ) + fog;
+    rejects(&sun, &[], &[], &["bad.toml:2:10", "a directional light could light nothing"]);
+    let grid = |file: &str| {
+        GOOD.replace("material = \"m\"", "material = \"m\"\ninterior = \"smoke\"")
+            + &format!("[media.smoke]\ntype = \"grid\"\nfile = \"{file}\"\nsigma_a = [1, 1, 1]\nsigma_s = [1, 1, 1]\n")
+    };
+    rejects(&grid("absent.vol"), &[], &[], &["bad.toml:23:8", "absent.vol", "cannot read"]);
+    rejects(&grid("short.vol"), &[("short.vol", "VOL")], &[], &["bad.toml:23:8", "short.vol", "48-byte header"]);
+    let mut header = b"VOL\x03".to_vec();
+    for v in [1i32, 2, 2, 2, 1] {
+        header.extend_from_slice(&v.to_le_bytes());
+    }
+    for v in [0f32, 0.0, 0.0, 1.0, 1.0, 1.0] {
+        header.extend_from_slice(&v.to_le_bytes());
+    }
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("bad.toml"), grid("cut.vol")).unwrap();
+    std::fs::write(dir.path().join("cut.vol"), &header).unwrap();
+    let r = run(dir.path(), &["bad.toml", "-o", "out.png", "--quiet"]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("bad.toml:23:8") && r.stderr.contains("needs 80 bytes; the file has 48"), "{}", r.stderr);
+    assert!(images_in(dir.path()).is_empty());
 }
 
 #[test]

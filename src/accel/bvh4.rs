@@ -63,7 +63,13 @@ impl RayPre {
         RayPre {
             org: [Vec4::splat(o.x), Vec4::splat(o.y), Vec4::splat(o.z)],
             inv: [inv(d.x), inv(d.y), inv(d.z)],
-            near: [usize::from(d.x < 0.0) * 3, usize::from(d.y < 0.0) * 3 + 1, usize::from(d.z < 0.0) * 3 + 2],
+            // By the sign bit, as `inv` keeps it: a direction component of
+            // -0.0 has a negative reciprocal, so its near plane is the max one.
+            near: [
+                usize::from(d.x.is_sign_negative()) * 3,
+                usize::from(d.y.is_sign_negative()) * 3 + 1,
+                usize::from(d.z.is_sign_negative()) * 3 + 2,
+            ],
         }
     }
 

@@ -326,4 +326,25 @@ mod tests {
             }
         }
     }
+
+    /// Axis-parallel rays whose other components are -0.0 (a reflection
+    /// or a light direction can produce them) hit what +0.0 rays hit.
+    #[test]
+    fn signed_zero_directions_hit_like_positive_zeros() {
+        let mut rng = Rng::new(1, Pass::Test, 0, 0);
+        let geometry = random_geometry(&mut rng, 500);
+        let accel = Accel::build(&geometry);
+        for _ in 0..2000 {
+            let o = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 10.0;
+            for axis in [Vec3::X, Vec3::Y, Vec3::Z, -Vec3::X, -Vec3::Y, -Vec3::Z] {
+                let signed = Vec3::select(axis.cmpeq(Vec3::ZERO), Vec3::splat(-0.0), axis);
+                let plain = accel.intersect(&Ray::new(o, axis)).map(|h| h.t);
+                assert_eq!(accel.intersect(&Ray::new(o, signed)).map(|h| h.t), plain, "{o} along {signed}");
+                match (plain, brute_force(&geometry, &Ray::new(o, axis))) {
+                    (Some(a), Some(b)) => assert!((a - b).abs() <= 1e-5 * b.max(1.0), "{a} vs {b}"),
+                    (a, b) => assert_eq!(a.is_some(), b.is_some(), "{a:?} vs {b:?}"),
+                }
+            }
+        }
+    }
 }

@@ -32,10 +32,11 @@ pub fn irradiance_at(
         let Some((i, pick)) = scene.pick_light(u_pick) else { break };
         let Some(ls) = scene.lights[i].sample_li(&ctx, hit.p, u) else { continue };
         let cos = ls.wi.dot(n);
-        if cos <= 0.0 || ls.wi.dot(hit.shading.ng) <= 0.0 || scene.transmittance(hit, ls.wi, ls.dist) == Rgb::ZERO {
+        if cos <= 0.0 || ls.wi.dot(hit.shading.ng) <= 0.0 {
             continue;
         }
-        direct += ls.li * (ss.transmittance(cos) * cos / (pick * ls.pdf));
+        let tr = scene.transmittance_from(hit, ls.wi, ls.dist, rng);
+        direct += ls.li * tr * (ss.transmittance(cos) * cos / (pick * ls.pdf));
     }
     let indirect = global.estimate(hit.p, hit.shading.ng, params, scratch, |ph| {
         if ph.bounces() == 0 { Rgb::ZERO } else { Rgb::splat(ss.transmittance(ph.from_dir().dot(n))) }

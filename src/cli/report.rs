@@ -3,6 +3,7 @@
 
 use photon_render::integrator::Integrator;
 use photon_render::photon::PhotonMap;
+use photon_render::photon::volume::VolumeMap;
 use photon_render::render::Rendered;
 use photon_render::report::{ImageReport, MapReport, PhotonMaps, Rays, Seconds, SubsurfaceReport};
 use photon_render::scene::Scene;
@@ -30,7 +31,8 @@ pub fn image_report(scene: &Scene, integrator: &Integrator, rendered: &Rendered,
             PhotonMaps {
                 global: map_report(&p.data.maps.global),
                 caustic: map_report(&p.data.maps.caustic),
-                volume: MapReport::default(),
+                volume: volume_report(&p.data.maps.volume),
+                volume_caustic: volume_report(&p.data.maps.volume_caustic),
             },
             SubsurfaceReport {
                 points: p.data.translucency.trees.iter().map(|t| t.points().len() as u64).sum(),
@@ -63,5 +65,9 @@ pub fn image_report(scene: &Scene, integrator: &Integrator, rendered: &Rendered,
 }
 
 fn map_report(map: &PhotonMap) -> MapReport {
+    MapReport { emitted: map.emitted, stored: map.len() as u64, bytes: map.bytes(), build_seconds: map.build_seconds }
+}
+
+fn volume_report(map: &VolumeMap) -> MapReport {
     MapReport { emitted: map.emitted, stored: map.len() as u64, bytes: map.bytes(), build_seconds: map.build_seconds }
 }

@@ -2,16 +2,17 @@
 //! every integrator: shadow rays toward lights chosen by power from a
 //! scattering vertex, and the MIS weight of emission that a BSDF-sampled
 //! ray finds instead. A vertex is anything that scatters light toward a
-//! direction: a surface with its BSDF today, a medium point with its phase
-//! function once media exist ([`ScatterVertex`]).
+//! direction: a surface with its BSDF, or a medium point with its phase
+//! function ([`ScatterVertex`]).
 
 use super::{RayCount, streams};
 use crate::color::Rgb;
 use crate::material::Material;
-use crate::math::Vec3;
+use crate::math::{Ray, Vec2, Vec3};
+use crate::medium::HenyeyGreenstein;
 use crate::sampler::Sampler;
-use crate::sampling::power_heuristic;
-use crate::scene::{Hit, Scene};
+use crate::sampling::{Rng, power_heuristic};
+use crate::scene::{Hit, Scene, spawn};
 
 /// A point that scatters light toward `wo`: what direct lighting needs.
 #[derive(Debug, Clone, Copy)]
@@ -25,6 +26,17 @@ pub enum ScatterVertex<'a> {
         /// The direction light leaves toward (back along the path).
         wo: Vec3,
     },
+    /// A point inside a medium.
+    Medium {
+        /// Its position.
+        p: Vec3,
+        /// The direction light leaves toward (back along the path).
+        wo: Vec3,
+        /// The medium's phase function.
+        phase: HenyeyGreenstein,
+        /// The medium's index in the scene.
+        medium: u32,
+    },
 }
 
 impl ScatterVertex<'_> {
@@ -34,22 +46,40 @@ impl ScatterVertex<'_> {
         ScatterVertex::Surface { hit, material, wo }
     }
 
-    /// Where shadow rays leave from.
+    /// A vertex in medium `medium` of `scene` at `p`.
     #[must_use]
-    pub fn hit(&self) -> &Hit {
+    pub fn in_medium(scene: &Scene, p: Vec3, wo: Vec3, medium: u32) -> ScatterVertex<'static> {
+        ScatterVertex::Medium { p, wo, phase: scene.media[medium as usize].phase(), medium }
+    }
+
+    /// Its position.
+    #[must_use]
+    pub fn position(&self) -> Vec3 {
         match self {
-            ScatterVertex::Surface { hit, .. } => hit,
+            ScatterVertex::Surface { hit, .. } => hit.p,
+            ScatterVertex::Medium { p, .. } => *p,
+        }
+    }
+
+    /// A shadow ray leaving toward `wi`, and the medium it starts in.
+    #[must_use]
+    pub fn shadow_ray(&self, scene: &Scene, wi: Vec3) -> (Ray, Option<u32>) {
+        match self {
+            ScatterVertex::Surface { hit, .. } => (spawn(hit, wi), scene.medium_after(hit, wi)),
+            ScatterVertex::Medium { p, medium, .. } => (Ray::new(*p, wi), Some(*medium)),
         }
     }
 
     /// The scattering function toward `wi` and the cosine factor it is
-    /// multiplied by (|wi . Ns| for a BSDF; 1 for a phase function).
+    /// multiplied by (|wi . Ns| for a BSDF; 1 for a phase function, whose
+    /// angle lies between the light's travel, -wi, and `wo`).
     #[must_use]
     pub fn eval(&self, wi: Vec3) -> (Rgb, f32) {
         match self {
             ScatterVertex::Surface { hit, material, wo } => {
                 (material.eval(&hit.shading, *wo, wi), wi.dot(hit.shading.n).abs())
             }
+            ScatterVertex::Medium { wo, phase, .. } => (Rgb::splat(phase.p(-wi.dot(*wo))), 1.0),
         }
     }
 
@@ -59,6 +89,7 @@ impl ScatterVertex<'_> {
     pub fn pdf(&self, wi: Vec3) -> f32 {
         match self {
             ScatterVertex::Surface { hit, material, wo } => material.pdf(&hit.shading, *wo, wi),
+            ScatterVertex::Medium { wo, phase, .. } => phase.p(-wi.dot(*wo)),
         }
     }
 }
@@ -118,9 +149,26 @@ fn light_sample(
     let Some((i, pick)) = scene.pick_light(u_pick) else {
         return Rgb::ZERO;
     };
+    light_sample_from(scene, v, i, pick, u, sampler, rays, n_light, n_bsdf)
+}
+
+/// One shadow-ray estimate of the light from light `i`, chosen with
+/// probability `pick`, with the sample `u` on it (the MIS weight as in
+/// [`direct_light`]).
+#[allow(clippy::too_many_arguments)]
+pub fn light_sample_from(
+    scene: &Scene,
+    v: &ScatterVertex,
+    i: usize,
+    pick: f32,
+    u: Vec2,
+    sampler: &mut Sampler,
+    rays: &mut RayCount,
+    n_light: f32,
+    n_bsdf: f32,
+) -> Rgb {
     let light = &scene.lights[i];
-    let hit = v.hit();
-    let Some(ls) = light.sample_li(&scene.light_context(), hit.p, u) else {
+    let Some(ls) = light.sample_li(&scene.light_context(), v.position(), u) else {
         return Rgb::ZERO;
     };
     let (f, cos) = v.eval(ls.wi);
@@ -128,7 +176,11 @@ fn light_sample(
         return Rgb::ZERO;
     }
     rays.total += 1;
-    let tr = scene.transmittance(hit, ls.wi, ls.dist);
+    let (ray, medium) = v.shadow_ray(scene, ls.wi);
+    // Only media draw random numbers here (ratio tracking); a scene
+    // without them keeps its sampler's dimensions as they were.
+    let mut rng = if scene.media.is_empty() { Rng::from_key(0, 0) } else { sampler.stream() };
+    let tr = scene.transmittance(ray, ls.dist, medium, &mut rng);
     if tr == Rgb::ZERO {
         return Rgb::ZERO;
     }

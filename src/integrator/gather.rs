@@ -6,6 +6,7 @@
 //! covers are written out in [`super::photon`]; the irradiance cache and
 //! the gather point's shading are built on these.
 
+use super::volume::VolumeGather;
 use super::{Prev, RayCount, ScatterVertex, direct_light, emission_found, roulette, streams};
 use crate::bssrdf::Translucency;
 use crate::color::Rgb;
@@ -13,7 +14,7 @@ use crate::material::{Material, Transport};
 use crate::math::{Ray, Vec3};
 use crate::photon::{EstimateParams, Neighbors, PhotonMaps, SurfaceClass, surface_class};
 use crate::sampler::Sampler;
-use crate::scene::{Hit, Scene, spawn};
+use crate::scene::{Hit, Passed, Scene, spawn};
 use crate::settings::{Gather, Settings};
 
 /// What the photon integrator gathers from: its settings, the photon maps
@@ -74,9 +75,13 @@ pub fn walk(scene: &Scene, data: &PhotonData, mut ray: Ray, sampler: &mut Sample
     // was sampled (see `emission_found`); `None` after the camera or a delta.
     let mut prev: Option<Prev> = None;
     let mut eta_scale = 1.0f32;
+    let mut medium = scene.camera_medium;
     for depth in 0..=depth_limit {
         rays.total += 1;
-        let found = scene.intersect(&ray);
+        let Some(found) = pass_media(scene, data, ray, medium, VolumeGather::Full, &mut l, &mut beta, sampler, rays)
+        else {
+            break;
+        };
         l += beta * emission_found(scene, found.as_ref(), prev);
         let Some(hit) = found else { break };
         distance += hit.t;
@@ -107,9 +112,40 @@ pub fn walk(scene: &Scene, data: &PhotonData, mut ray: Ray, sampler: &mut Sample
             break;
         }
         prev = (sample_lights && !s.lobe.is_specular()).then_some(Prev { p: hit.p, bsdf: s.pdf, light_samples: 1.0 });
+        medium = scene.medium_after(&hit, s.wi);
         ray = spawn(&hit, s.wi);
     }
     Walk { l, gather: None }
+}
+
+/// Trace `ray` (in `medium`) to the next surface that scatters, adding
+/// to `l` what each stretch through a medium scatters toward the ray's
+/// origin and scaling `beta` by its transmittance (see [`super::volume`]).
+/// `Some(hit)` or `Some(None)` (it left the scene); `None`: nothing gets
+/// through.
+#[allow(clippy::too_many_arguments)]
+fn pass_media(
+    scene: &Scene,
+    data: &PhotonData,
+    ray: Ray,
+    medium: Option<u32>,
+    how: VolumeGather,
+    l: &mut Rgb,
+    beta: &mut Rgb,
+    sampler: &mut Sampler,
+    rays: &mut RayCount,
+) -> Option<Option<Hit>> {
+    let passed = scene.pass(ray, medium, |r, end, m| {
+        let s = super::volume::stretch(scene, &data.maps, &data.settings.photons, r, end, m, how, sampler, rays);
+        *l += *beta * s.l;
+        *beta *= s.transmittance;
+        *beta != Rgb::ZERO
+    });
+    match passed {
+        Passed::Surface(hit) => Some(Some(hit)),
+        Passed::Escaped => Some(None),
+        Passed::Stopped => None,
+    }
 }
 
 /// The normal at `hit` on the side `wo` lies on, by the geometric normal
@@ -256,9 +292,14 @@ pub fn trace_gather_ray(
     // emission after it has full weight: after a delta nothing else finds it).
     let mut glossy_prev: Option<Prev> = None;
     let depth_limit = data.settings.photons.final_gather_depth;
+    let mut medium = scene.medium_after(gr.from, gr.wi);
     for crossed in 0..=depth_limit {
         rays.total += 1;
-        let found = scene.intersect(&ray);
+        let Some(found) =
+            pass_media(scene, data, ray, medium, VolumeGather::OnePoint, &mut out.l, &mut beta, sampler, rays)
+        else {
+            break;
+        };
         if crossed == 0 {
             if let Some(prev) = gr.direct {
                 out.l += beta * emission_found(scene, found.as_ref(), Some(prev));
@@ -294,6 +335,7 @@ pub fn trace_gather_ray(
         if !roulette(&mut beta, eta_scale, crossed + 2, data.settings.max_survival(), sampler) {
             break;
         }
+        medium = scene.medium_after(&y, sy.wi);
         ray = spawn(&y, sy.wi);
     }
     out

@@ -411,7 +411,6 @@ impl IrradianceCache {
         level: u64,
         settings: &CacheSettings,
     ) -> Vec<Candidate> {
-        let pixel_angle = scene.camera.pixel_angle();
         points
             .par_iter()
             .map_init(PlaceScratch::default, |scratch, &(x, y, s)| {
@@ -425,7 +424,7 @@ impl IrradianceCache {
                 let key = pixel | level << 40;
                 let sampler =
                     Sampler::new(SamplerKind::Independent, data.settings.sampling.seed, streams::CACHE, key, s);
-                let footprint = g.distance * pixel_angle;
+                let footprint = scene.camera.pixel_footprint(g.distance);
                 let mut forced = false;
                 if let Some(interpolated) = self.lookup(g.hit.p, n, &mut scratch.found) {
                     // Served: check the interpolation with a cheap gather of

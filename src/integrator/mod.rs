@@ -13,8 +13,9 @@ pub mod gather;
 pub mod irradiance_cache;
 pub mod path;
 pub mod photon;
+pub mod volume;
 
-pub use direct::{Prev, ScatterVertex, direct_light, emission_found, emission_weight};
+pub use direct::{Prev, ScatterVertex, direct_light, emission_found, emission_weight, light_sample_from};
 
 use crate::color::Rgb;
 use crate::error::{Error, Result};

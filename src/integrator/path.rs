@@ -8,13 +8,21 @@
 //! glass) are followed exactly and see emission with full weight. After
 //! three bounces, Russian roulette by throughput. `max_depth` counts
 //! scattering events: a path with d events contributes for d <= max_depth.
+//!
+//! In media the path samples its free flight along each segment (delta
+//! tracking in grids; in chromatic media by one channel per path, with the
+//! spectral MIS of [`SpectralMis`]); where it scatters, the medium point is a vertex like
+//! a surface one: a shadow ray with the phase function (its transmittance
+//! by ratio tracking through grids), a phase-sampled continuation, and the
+//! same MIS weights. Null boundaries are passed without counting as events.
 
 use super::{Prev, RayCount, ScatterVertex, direct_light, emission_found, roulette};
 use crate::color::Rgb;
 use crate::material::Transport;
 use crate::math::Ray;
+use crate::medium::SpectralMis;
 use crate::sampler::Sampler;
-use crate::scene::{Scene, spawn};
+use crate::scene::{Passed, Scene, spawn};
 use crate::settings::Settings;
 
 /// The path tracer and its settings.
@@ -41,9 +49,42 @@ fn radiance(scene: &Scene, settings: &Settings, mut ray: Ray, sampler: &mut Samp
     // Product of the refraction radiance scales along the path.
     let mut eta_scale = 1.0f32;
     let mut depth = 0;
+    let mut medium = scene.camera_medium;
+    // Drawn only where media exist (a vacuum scene keeps its dimensions).
+    let mut spectral = SpectralMis::new(if scene.media.is_empty() { 0.0 } else { sampler.get_1d() });
     loop {
         rays.total += 1;
-        let found = scene.intersect(&ray);
+        let mut scattered_at = None;
+        let passed = scene.pass(ray, medium, |r, end, m| {
+            let f = scene.media[m as usize].sample_distance(r, end, spectral.channel, &mut sampler.stream());
+            beta *= spectral.weigh(&f);
+            if f.scattered {
+                scattered_at = Some((r.at(f.t), m));
+            }
+            !f.scattered && beta != Rgb::ZERO
+        });
+        let found = match passed {
+            Passed::Surface(hit) => Some(hit),
+            Passed::Escaped => None,
+            Passed::Stopped => {
+                // Scattered in a medium (or absorbed there: the path ends).
+                let Some((p, m)) = scattered_at else { break };
+                if depth == settings.max_depth {
+                    break;
+                }
+                depth += 1;
+                let v = ScatterVertex::in_medium(scene, p, -ray.dir, m);
+                l += beta * direct_light(scene, &v, sampler, rays, 1, 1);
+                let (wi, pdf) = scene.media[m as usize].phase().sample(ray.dir, sampler.get_2d());
+                prev = Some(Prev { p, bsdf: pdf, light_samples: 1.0 });
+                ray = Ray::new(p, wi);
+                medium = Some(m);
+                if !roulette(&mut beta, eta_scale, depth, settings.max_survival(), sampler) {
+                    break;
+                }
+                continue;
+            }
+        };
         l += beta * emission_found(scene, found.as_ref(), prev);
         let Some(hit) = found else { break };
         if depth == settings.max_depth {
@@ -63,6 +104,7 @@ fn radiance(scene: &Scene, settings: &Settings, mut ray: Ray, sampler: &mut Samp
         beta *= s.weight;
         eta_scale *= s.radiance_scale;
         prev = (!s.lobe.is_specular()).then_some(Prev { p: hit.p, bsdf: s.pdf, light_samples: 1.0 });
+        medium = scene.medium_after(&hit, s.wi);
         ray = spawn(&hit, s.wi);
 
         if !roulette(&mut beta, eta_scale, depth, settings.max_survival(), sampler) || beta == Rgb::ZERO {

@@ -82,8 +82,9 @@ impl PhotonIntegrator {
         let data = &mut self.data;
         let p = &data.settings.photons;
         let (global, caustic) = (p.global, p.caustic_photons_used());
-        if global + caustic > 0 {
-            progress.begin(Stage::Photons, global + caustic);
+        let volume = if scene.media.is_empty() { 0 } else { p.volume + p.volume_caustic };
+        if global + caustic + volume > 0 {
+            progress.begin(Stage::Photons, global + caustic + volume);
             let options = PhotonPassOptions::for_settings(p);
             data.maps = photon_pass(scene, &data.settings, global, caustic, options, &|n| progress.advance(n))?;
             progress.end();

@@ -166,6 +166,10 @@ pub enum Material {
     Measured(Box<Measured>),
     /// Translucent: the dipole BSSRDF under a smooth dielectric boundary.
     Subsurface(Box<Subsurface>),
+    /// No surface at all: a null boundary that bounds a medium without
+    /// scattering. Rays pass it straight (the scene's tracing skips it),
+    /// so no integrator ever shades it.
+    Interface,
 }
 
 /// Glossy lobes narrower than this (Beckmann m, or Ward's larger alpha) are
@@ -184,7 +188,7 @@ impl Material {
             Material::CookTorrance(m) => m.eval(sh, wo, wi),
             Material::Ward(m) => m.eval(sh, wo, wi),
             Material::Measured(m) => m.eval(sh, wo, wi),
-            Material::Mirror(_) | Material::Dielectric(_) | Material::Subsurface(_) => Rgb::ZERO,
+            Material::Mirror(_) | Material::Dielectric(_) | Material::Subsurface(_) | Material::Interface => Rgb::ZERO,
         }
     }
 
@@ -196,7 +200,7 @@ impl Material {
             Material::CookTorrance(m) => m.pdf(sh, wo, wi),
             Material::Ward(m) => m.pdf(sh, wo, wi),
             Material::Measured(m) => m.pdf(sh, wo, wi),
-            Material::Mirror(_) | Material::Dielectric(_) | Material::Subsurface(_) => 0.0,
+            Material::Mirror(_) | Material::Dielectric(_) | Material::Subsurface(_) | Material::Interface => 0.0,
         }
     }
 
@@ -211,6 +215,7 @@ impl Material {
             Material::Mirror(m) => Some(m.sample(sh, wo)),
             Material::Dielectric(m) => m.sample(sh, wo, u_lobe, mode),
             Material::Subsurface(m) => m.sample(sh, wo, u, u_lobe, mode == Transport::Importance),
+            Material::Interface => None,
         }
     }
 
@@ -261,7 +266,14 @@ impl Material {
             Material::Mirror(_) => Lobe::SPECULAR_REFLECTION,
             Material::Dielectric(_) => Lobe::SPECULAR_REFLECTION | Lobe::SPECULAR_TRANSMISSION,
             Material::Subsurface(_) => Lobe::SPECULAR_REFLECTION | Lobe::DIFFUSE_REFLECTION,
+            Material::Interface => Lobe::default(),
         }
+    }
+
+    /// Whether it is a null boundary ([`Material::Interface`]).
+    #[must_use]
+    pub fn is_interface(&self) -> bool {
+        matches!(self, Material::Interface)
     }
 }
 

@@ -11,6 +11,7 @@ pub mod map;
 pub mod projection;
 pub mod record;
 pub mod trace;
+pub mod volume;
 
 pub use class::{SurfaceClass, surface_class};
 pub use map::{EstimateParams, Neighbor, Neighbors, PhotonMap};

@@ -17,6 +17,14 @@
 //!   reflect them (a delta lobe, still "specular") or re-emit them. The
 //!   caustic pass aims its photons at specular objects through projection
 //!   maps.
+//! - In media, photons scatter by the walker's free flights. The surface
+//!   passes go on through media (a caustic path ends at its first medium
+//!   scattering: L S+ V is no surface caustic). The volume pass stores
+//!   photons where they scatter: every event but a path's first straight
+//!   from the light (single scattering comes from shadow rays) and the
+//!   L S+ V ones in the volume map; the volume caustic pass, aimed at
+//!   specular objects like the caustic pass, keeps only the L S+ V events
+//!   (the first scattering after specular bounces only) and ends there.
 //! - Photon i of map m draws every random number from its own stream
 //!   (seed, m, i), and chunks are concatenated in order: the maps are
 //!   identical at any thread count.
@@ -26,10 +34,11 @@ use super::irradiance::{IrradianceCache, IrradiancePoint};
 use super::map::{EstimateParams, MAX_STORED, PhotonMap};
 use super::projection::{ProjectionMap, Restricts, Target};
 use super::record::{CAUSTIC, IRRADIANCE_POINT, Photon};
+use super::volume::VolumeMap;
 use crate::color::Rgb;
 use crate::error::{Error, Result};
 use crate::light::Emission;
-use crate::lightpath::{LightSink, LightVertex, Scattered, WalkLimits, walk};
+use crate::lightpath::{LightSink, LightVertex, MediumVertex, Scattered, WalkLimits, walk};
 use crate::sampling::{Discrete, Pass, Rng};
 use crate::scene::Scene;
 use crate::settings::{Gather, PhotonSettings, Settings};
@@ -82,6 +91,10 @@ pub struct PhotonMaps {
     /// Irradiance precomputed at one in four global photons (empty unless
     /// requested).
     pub irradiance: IrradianceCache,
+    /// Scatterings in media after a diffuse, glossy or medium event.
+    pub volume: VolumeMap,
+    /// L S+ V scatterings in media.
+    pub volume_caustic: VolumeMap,
     /// Wall-clock seconds of the whole pass (tracing and building).
     pub seconds: f64,
 }
@@ -91,6 +104,8 @@ pub struct PhotonMaps {
 enum MapKind {
     Global,
     Caustic,
+    Volume,
+    VolumeCaustic,
 }
 
 /// Run the photon pass: `global` and `caustic` photons emitted, with the
@@ -127,7 +142,46 @@ pub fn photon_pass(
     let (photons, _) =
         trace_many(scene, settings, caustic, &aim, MapKind::Caustic, progress).map_err(|m| fail("caustic", m))?;
     let caustic_map = PhotonMap::build(photons, caustic).map_err(|m| fail("caustic", m))?;
-    Ok(PhotonMaps { global: global_map, caustic: caustic_map, irradiance, seconds: start.elapsed().as_secs_f64() })
+    let (volume_map, volume_caustic) = volume_pass(scene, settings, progress).map_err(|m| fail("volume", m))?;
+    Ok(PhotonMaps {
+        global: global_map,
+        caustic: caustic_map,
+        irradiance,
+        volume: volume_map,
+        volume_caustic,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// The volume passes (none without media): `[photons] volume` photons
+/// emitted for the volume map, and `volume_caustic` photons aimed at
+/// specular objects (by the caustic pass's projection maps) for the
+/// volume caustic map, each built for the gather's estimate.
+fn volume_pass(
+    scene: &Scene,
+    settings: &Settings,
+    progress: &(dyn Fn(u64) + Sync),
+) -> std::result::Result<(VolumeMap, VolumeMap), String> {
+    if scene.media.is_empty() {
+        return Ok((VolumeMap::default(), VolumeMap::default()));
+    }
+    let p = &settings.photons;
+    let build = |photons, n| VolumeMap::build(photons, n, p.volume_estimate, p.volume_k as usize, p.volume_max_radius);
+    let mut maps = [VolumeMap::default(), VolumeMap::default()];
+    for (i, (n, kind, aim)) in [
+        (p.volume, MapKind::Volume, Aim::everywhere(scene)),
+        (p.volume_caustic, MapKind::VolumeCaustic, Aim::at_specular(scene)),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        if n > 0 {
+            let traced = trace_chunks(scene, settings, n, &aim, kind, progress);
+            maps[i] = build(concat(traced.iter().map(|c| c.volume.as_slice()))?, n)?;
+        }
+    }
+    let [volume, caustic] = maps;
+    Ok((volume, caustic))
 }
 
 /// How photons leave the lights: each light's choice probability and, for
@@ -188,29 +242,44 @@ fn trace_many(
     kind: MapKind,
     progress: &(dyn Fn(u64) + Sync),
 ) -> std::result::Result<(Vec<Photon>, Vec<IrradiancePoint>), String> {
+    let chunks = trace_chunks(scene, settings, n, aim, kind, progress);
+    let photons = concat(chunks.iter().map(|c| c.photons.as_slice()))?;
+    let points = concat(chunks.iter().map(|c| c.points.as_slice()))?;
+    Ok((photons, points))
+}
+
+/// Trace `n` photons for `kind` in parallel chunks: what each chunk stored,
+/// in order.
+fn trace_chunks(
+    scene: &Scene,
+    settings: &Settings,
+    n: u64,
+    aim: &Aim,
+    kind: MapKind,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Vec<Stored> {
     let pass = match kind {
         MapKind::Global => Pass::GlobalPhotons,
         MapKind::Caustic => Pass::CausticPhotons,
+        MapKind::Volume => Pass::VolumePhotons,
+        MapKind::VolumeCaustic => Pass::VolumeCausticPhotons,
     };
     let limits = WalkLimits { max_depth: settings.max_depth, max_survival: settings.max_survival() };
-    let chunks: Vec<Stored> = (0..n.div_ceil(CHUNK))
+    (0..n.div_ceil(CHUNK))
         .into_par_iter()
         .map(|c| {
             let mut sink = MapSink { kind, stored: Stored::default() };
             let (lo, hi) = (c * CHUNK, ((c + 1) * CHUNK).min(n));
             for i in lo..hi {
                 let mut rng = Rng::new(settings.sampling.seed, pass, i, 0);
-                if let Some((e, power)) = emit(scene, aim, n, &mut rng) {
-                    walk(scene, &e, power, limits, &mut rng, &mut sink);
+                if let Some((light, e, power)) = emit(scene, aim, n, &mut rng) {
+                    walk(scene, &e, power, scene.emission_medium(light), limits, &mut rng, &mut sink);
                 }
             }
             progress(hi - lo);
             sink.stored
         })
-        .collect();
-    let photons = concat(chunks.iter().map(|c| c.photons.as_slice()))?;
-    let points = concat(chunks.iter().map(|c| c.points.as_slice()))?;
-    Ok((photons, points))
+        .collect()
 }
 
 /// The parts, one after the other, in a vector allocated fallibly and
@@ -233,10 +302,12 @@ fn concat<'a, T: Copy + 'a>(parts: impl Iterator<Item = &'a [T]> + Clone) -> std
 struct Stored {
     photons: Vec<Photon>,
     points: Vec<IrradiancePoint>,
+    volume: Vec<Photon>,
 }
 
-/// Emit one of `n` photons: the emission and the photon's flux.
-fn emit(scene: &Scene, aim: &Aim, n: u64, rng: &mut Rng) -> Option<(Emission, Rgb)> {
+/// Emit one of `n` photons: its light's index, the emission and the
+/// photon's flux.
+fn emit(scene: &Scene, aim: &Aim, n: u64, rng: &mut Rng) -> Option<(usize, Emission, Rgb)> {
     let (li, p) = aim.lights.sample(rng.f32())?;
     let light = &scene.lights[li];
     let ctx = scene.light_context();
@@ -261,7 +332,7 @@ fn emit(scene: &Scene, aim: &Aim, n: u64, rng: &mut Rng) -> Option<(Emission, Rg
         None => {}
     }
     let power = e.power * (scale / (n as f32 * p));
-    Some((e, power))
+    Some((li, e, power))
 }
 
 /// The photon maps' sink: the global map keeps every photon landing on a
@@ -274,9 +345,19 @@ struct MapSink {
     stored: Stored,
 }
 
+impl MapSink {
+    /// Keep the photon of medium scattering `v` in the volume list.
+    fn store_volume(&mut self, v: &MediumVertex, flags: u16, rng: &mut Rng) {
+        let dither = [rng.f32(), rng.f32(), rng.f32()];
+        let flags = (v.bounces.min(255) as u16) | flags;
+        self.stored.volume.push(Photon::new(v.p, v.toward_light, v.power, dither, flags));
+    }
+}
+
 impl LightSink for MapSink {
     fn vertex(&mut self, v: &LightVertex, rng: &mut Rng) {
-        if !surface_class(v.material).stores_photons() {
+        if matches!(self.kind, MapKind::Volume | MapKind::VolumeCaustic) || !surface_class(v.material).stores_photons()
+        {
             return;
         }
         let caustic = v.only_specular && v.bounces > 0;
@@ -294,6 +375,28 @@ impl LightSink for MapSink {
     }
 
     fn scattered(&mut self, s: &Scattered) -> bool {
-        self.kind == MapKind::Global || s.lobe.is_specular()
+        !matches!(self.kind, MapKind::Caustic | MapKind::VolumeCaustic) || s.lobe.is_specular()
+    }
+
+    fn medium_vertex(&mut self, v: &MediumVertex, rng: &mut Rng) -> bool {
+        match self.kind {
+            MapKind::Global => true,
+            MapKind::Caustic => false,
+            // Every scattering but a path's first straight from the light
+            // and the L S+ V ones (the volume caustic pass's).
+            MapKind::Volume => {
+                if v.bounces > 0 && !v.only_specular {
+                    self.store_volume(v, 0, rng);
+                }
+                true
+            }
+            // The first scattering after specular bounces only, and no further.
+            MapKind::VolumeCaustic => {
+                if v.bounces > 0 && v.only_specular {
+                    self.store_volume(v, CAUSTIC, rng);
+                }
+                false
+            }
+        }
     }
 }

@@ -7,7 +7,7 @@
 //! validation errors carry the key's path (`shapes[3].radius`), which is
 //! looked up in toml's spanned document tree.
 
-use super::desc::{CameraDesc, LightDesc, MaterialDesc, SceneDesc, ShapeDesc, V3};
+use super::desc::{CameraDesc, LightDesc, MaterialDesc, MediumDesc, RotateDesc, ScaleDesc, SceneDesc, ShapeDesc, V3};
 use super::obj::load_obj;
 use super::settings::{Overrides, apply_overrides, photon_settings, render_settings};
 use super::validate::{Ctx, Key, locate, refine_unknown_key};
@@ -20,8 +20,9 @@ use crate::material::dipole::{self, DipoleRgb};
 use crate::material::microfacet::Beckmann;
 use crate::material::{CookTorrance, Dielectric, Diffuse, FresnelModel, Material, Measured, Mirror, Subsurface, Ward};
 use crate::math::{Mat3, Mat4, Vec3};
+use crate::medium::{DensityGrid, GridMedium, HenyeyGreenstein, Homogeneous, Medium};
 use crate::sampling::Discrete;
-use crate::settings::{ImageSettings, Settings};
+use crate::settings::{ImageSettings, IntegratorKind, Settings};
 use crate::shape::{Geometry, Quad, Sphere};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -68,9 +69,15 @@ pub struct Loaded {
 
 fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Loaded> {
     let render = render_settings(ctx, &desc.render)?;
-    if let Some((name, _)) = desc.media.iter().next() {
-        return Err(ctx.err(&[Key::Name("media"), Key::Name(name)], "participating media are not supported yet"));
-    }
+    let media = media(ctx, &desc.media, dir)?;
+    let media_by_name: BTreeMap<&str, u32> =
+        desc.media.keys().enumerate().map(|(i, k)| (k.as_str(), i as u32)).collect();
+    let medium = match &desc.render.medium {
+        Some(name) => Some(*media_by_name.get(name.as_str()).ok_or_else(|| {
+            ctx.err(&[Key::Name("render"), Key::Name("medium")], format!("unknown medium \"{name}\""))
+        })?),
+        None => None,
+    };
     let materials_by_name = materials(ctx, &desc.materials)?;
     let materials = material_list(ctx, &desc.materials, dir)?;
     if desc.shapes.is_empty() {
@@ -78,15 +85,43 @@ fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Loaded> {
     }
 
     let mut warnings = Vec::new();
-    let (shapes, geometry, mut lights) = shape_list(ctx, &desc.shapes, &materials_by_name, dir, &mut warnings)?;
+    let names = Names { materials: &materials_by_name, materials_list: &materials, media: &media_by_name };
+    let (shapes, geometry, mut lights) = shape_list(ctx, &desc.shapes, &names, dir, &mut warnings)?;
     let bounds = geometry
         .iter()
         .map(Geometry::bounds)
         .fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), crate::shape::union);
 
     let (background, background_light) = add_lights(ctx, &desc, &mut lights)?;
+    if let Some(m) = medium
+        && matches!(media[m as usize], Medium::Homogeneous(_))
+    {
+        let leaves = if background_light.is_some() {
+            Some("the background")
+        } else {
+            lights.iter().any(|l| matches!(l, Light::Directional { .. })).then_some("a directional light")
+        };
+        if let Some(what) = leaves {
+            return Err(ctx.err(
+                &[Key::Name("render"), Key::Name("medium")],
+                format!(
+                    "a homogeneous medium filling all space absorbs every ray that leaves the scene, so {what} \
+                     could light nothing: enclose the scene (a closed shape whose interior is the medium) or \
+                     remove {what}"
+                ),
+            ));
+        }
+    }
     let camera = camera(ctx, &desc.camera, &render.image)?;
     let photons = photon_settings(ctx, &desc.photons, bounds, render.max_depth)?;
+    if !media.is_empty() && render.integrator == IntegratorKind::Photon && photons.volume + photons.volume_caustic == 0
+    {
+        warnings.push(format!(
+            "{}: the scene has media but [photons] volume = 0: the photon integrator renders their single \
+             scattering only (set volume to a photon count for the rest)",
+            ctx.file.display()
+        ));
+    }
 
     let scene_radius = 0.5 * (bounds.1 - bounds.0).length();
     let lctx = LightContext { shapes: &geometry, scene_radius, scene_center: 0.5 * (bounds.0 + bounds.1) };
@@ -100,7 +135,8 @@ fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Loaded> {
     }
 
     let accel = Accel::build(&geometry);
-    let scene = Scene {
+    let has_interfaces = shapes.iter().any(|sh| materials[sh.material as usize].is_interface());
+    let mut scene = Scene {
         file: ctx.file.to_path_buf(),
         image: render.image,
         camera,
@@ -114,8 +150,15 @@ fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Loaded> {
         light_distribution,
         bounds,
         warnings,
+        media,
+        medium_names: desc.media.keys().cloned().collect(),
+        medium,
+        camera_medium: medium,
+        light_media: Vec::new(),
+        has_interfaces,
         accel,
     };
+    scene.place_media();
     let settings =
         Settings { integrator: render.integrator, sampling: render.sampling, max_depth: render.max_depth, photons };
     Ok(Loaded { scene, settings })
@@ -142,12 +185,21 @@ fn material_location(ctx: &Ctx, name: &str) -> Option<Location> {
     at.map(|o| Location::from_offset(ctx.text, o))
 }
 
-/// The shapes with their materials resolved and their geometry loaded,
-/// and the area lights of the emissive ones (in shape order).
+/// What shapes name: materials and media, by name.
+struct Names<'a> {
+    materials: &'a BTreeMap<String, u32>,
+    materials_list: &'a [Material],
+    media: &'a BTreeMap<&'a str, u32>,
+}
+
+/// The shapes with their materials and interiors resolved and their
+/// geometry loaded, and the area lights of the emissive ones (in shape
+/// order). Which medium lies outside each is worked out later, from the
+/// built scene ([`Scene::place_media`]).
 fn shape_list(
     ctx: &Ctx,
     descs: &[ShapeDesc],
-    materials_by_name: &BTreeMap<String, u32>,
+    names: &Names,
     dir: &Path,
     warnings: &mut Vec<String>,
 ) -> Result<(Vec<Shape>, Vec<Geometry>, Vec<Light>)> {
@@ -157,21 +209,123 @@ fn shape_list(
     for (i, sd) in descs.iter().enumerate() {
         let at = |key| [Key::Name("shapes"), Key::Index(i), Key::Name(key)];
         let (material, emission, interior) = sd.common();
-        let material = *materials_by_name
+        let material = *names
+            .materials
             .get(material)
             .ok_or_else(|| ctx.err(&at("material"), format!("unknown material \"{material}\"")))?;
-        if interior.is_some() {
-            return Err(ctx.err(&at("interior"), "participating media are not supported yet"));
-        }
         let emission = emission.map(|e| ctx.color(&at("emission"), e)).transpose()?.filter(|e| e.max_element() > 0.0);
+        if emission.is_some() && names.materials_list[material as usize].is_interface() {
+            return Err(ctx.err(&at("emission"), "an interface is no surface and cannot emit"));
+        }
         let light = emission.map(|e| {
             lights.push(Light::Area { shape: i as u32, emission: e });
             (lights.len() - 1) as u32
         });
-        geometry.push(shape_geometry(ctx, i, sd, dir, warnings)?);
-        shapes.push(Shape { material, emission, light });
+        let g = shape_geometry(ctx, i, sd, dir, warnings)?;
+        let orientation = g.closed_orientation();
+        let inside = match interior {
+            Some(name) => {
+                let m = *names
+                    .media
+                    .get(name)
+                    .ok_or_else(|| ctx.err(&at("interior"), format!("unknown medium \"{name}\"")))?;
+                if orientation.is_none() {
+                    let what = if matches!(g, Geometry::Quad(_)) { "a quad" } else { "this mesh (not watertight)" };
+                    return Err(ctx.err(
+                        &at("interior"),
+                        format!("{what} is not closed: only spheres and closed meshes hold a medium"),
+                    ));
+                }
+                Some(m)
+            }
+            None => None,
+        };
+        geometry.push(g);
+        shapes.push(Shape {
+            material,
+            emission,
+            light,
+            closed: orientation.is_some(),
+            outward: orientation.unwrap_or(1.0),
+            inside,
+            outside: None,
+        });
     }
     Ok((shapes, geometry, lights))
+}
+
+/// The media, in name order.
+fn media(ctx: &Ctx, descs: &BTreeMap<String, MediumDesc>, dir: &Path) -> Result<Vec<Medium>> {
+    descs
+        .iter()
+        .map(|(name, d)| {
+            let prefix = [Key::Name("media"), Key::Name(name.as_str())];
+            let at = |key| [Key::Name("media"), Key::Name(name.as_str()), Key::Name(key)];
+            let phase = |g: f32| -> Result<HenyeyGreenstein> {
+                let g = ctx.finite(&at("g"), g)?;
+                if g.abs() >= 1.0 {
+                    return Err(ctx.err(&at("g"), format!("must lie strictly between -1 and 1, not {g}")));
+                }
+                Ok(HenyeyGreenstein { g })
+            };
+            Ok(match d {
+                MediumDesc::Homogeneous { sigma_a, sigma_s, g } => Medium::Homogeneous(Homogeneous {
+                    sigma_a: ctx.color(&at("sigma_a"), *sigma_a)?,
+                    sigma_s: ctx.color(&at("sigma_s"), *sigma_s)?,
+                    phase: phase(*g)?,
+                }),
+                MediumDesc::Grid { file, sigma_a, sigma_s, g, scale, rotate, translate } => {
+                    let path = dir.join(file);
+                    let bytes = std::fs::read(&path)
+                        .map_err(|e| ctx.err(&at("file"), format!("{}: cannot read ({e})", path.display())))?;
+                    let grid = DensityGrid::from_vol_bytes(&bytes)
+                        .map_err(|msg| ctx.err(&at("file"), format!("{}: {msg}", path.display())))?;
+                    let (transform, _) = placement(ctx, &prefix, *scale, rotate.as_ref(), *translate)?;
+                    Medium::Grid(Box::new(GridMedium::new(
+                        grid,
+                        ctx.color(&at("sigma_a"), *sigma_a)?,
+                        ctx.color(&at("sigma_s"), *sigma_s)?,
+                        phase(*g)?,
+                        transform,
+                    )))
+                }
+            })
+        })
+        .collect()
+}
+
+/// The transform of `scale`, then `rotate`, then `translate` under the
+/// table at `prefix` (a mesh, a grid): the point transform and its linear
+/// part.
+fn placement(
+    ctx: &Ctx,
+    prefix: &[Key],
+    scale: ScaleDesc,
+    rotate: Option<&RotateDesc>,
+    translate: V3,
+) -> Result<(Mat4, Mat3)> {
+    let at = |key| {
+        let mut path = prefix.to_vec();
+        path.push(Key::Name(key));
+        path
+    };
+    let s = ctx.vec3(&at("scale"), scale.factors())?;
+    if s.abs().min_element() == 0.0 {
+        return Err(ctx.err(&at("scale"), "scale factors must be non-zero"));
+    }
+    let rot = match rotate {
+        Some(r) => {
+            let mut axis_at = at("rotate");
+            axis_at.push(Key::Name("axis"));
+            let axis = ctx.direction(&axis_at, r.axis)?;
+            let deg = ctx.finite(&at("rotate"), r.degrees)?;
+            Mat3::from_axis_angle(axis, deg.to_radians())
+        }
+        None => Mat3::IDENTITY,
+    };
+    let t = ctx.vec3(&at("translate"), translate)?;
+    let linear = rot * Mat3::from_diagonal(s);
+    Ok((Mat4::from_translation(t) * Mat4::from_mat3(linear), linear))
 }
 
 fn camera(ctx: &Ctx, c: &CameraDesc, r: &ImageSettings) -> Result<Camera> {
@@ -201,7 +355,27 @@ fn camera(ctx: &Ctx, c: &CameraDesc, r: &ImageSettings) -> Result<Camera> {
     if near < 0.0 {
         return Err(ctx.err(&at("near"), format!("must be >= 0, not {near}")));
     }
-    Ok(Camera::new(position, look_at, up, fov, aperture, focus, r.width, r.height).with_near(near))
+    let camera = Camera::new(position, look_at, up, fov, aperture, focus, r.width, r.height).with_near(near);
+    match c.r#type.as_deref().unwrap_or("perspective") {
+        "perspective" => {
+            if c.width.is_some() {
+                return Err(ctx.err(&at("width"), "only an orthographic camera has a width"));
+            }
+            Ok(camera)
+        }
+        "orthographic" => {
+            let Some(width) = c.width else {
+                return Err(ctx.err(&at("type"), "an orthographic camera needs its view width (width = ...)"));
+            };
+            if aperture > 0.0 {
+                return Err(ctx.err(&at("aperture"), "an orthographic camera has no lens (aperture must be 0)"));
+            }
+            Ok(camera.orthographic(ctx.positive(&at("width"), width)?))
+        }
+        other => {
+            Err(ctx.err(&at("type"), format!("unknown camera type \"{other}\" (\"perspective\" or \"orthographic\")")))
+        }
+    }
 }
 
 /// Material indices by name (in file order of the sorted map).
@@ -252,6 +426,7 @@ fn material_list(ctx: &Ctx, descs: &BTreeMap<String, MaterialDesc>, dir: &Path) 
                 }),
                 MaterialDesc::Measured { file } => measured(ctx, name, file, dir)?,
                 MaterialDesc::Subsurface { .. } => subsurface(ctx, name, d)?,
+                MaterialDesc::Interface {} => Material::Interface,
             })
         })
         .collect()
@@ -324,24 +499,8 @@ fn shape_geometry(ctx: &Ctx, i: usize, sd: &ShapeDesc, dir: &Path, warnings: &mu
             })?)
         }
         ShapeDesc::Mesh { file, scale, rotate, translate, .. } => {
-            let s = ctx.vec3(&at("scale"), scale.factors())?;
-            if s.abs().min_element() == 0.0 {
-                return Err(ctx.err(&at("scale"), "scale factors must be non-zero"));
-            }
-            let rot = match rotate {
-                Some(r) => {
-                    let axis = ctx.direction(
-                        &[Key::Name("shapes"), Key::Index(i), Key::Name("rotate"), Key::Name("axis")],
-                        r.axis,
-                    )?;
-                    let deg = ctx.finite(&at("rotate"), r.degrees)?;
-                    Mat3::from_axis_angle(axis, deg.to_radians())
-                }
-                None => Mat3::IDENTITY,
-            };
-            let t = ctx.vec3(&at("translate"), *translate)?;
-            let linear = rot * Mat3::from_diagonal(s);
-            let m = Mat4::from_translation(t) * Mat4::from_mat3(linear);
+            let (m, linear) =
+                placement(ctx, &[Key::Name("shapes"), Key::Index(i)], *scale, rotate.as_ref(), *translate)?;
             let path = dir.join(file);
             let (mesh, bad) =
                 load_obj(&path, m, linear).map_err(|msg| ctx.err(&at("file"), format!("{}: {msg}", path.display())))?;

@@ -119,6 +119,10 @@ pub struct CameraDesc {
     /// Camera rays start this far along their unit direction (default 0).
     #[serde(default)]
     pub near: f32,
+    /// "perspective" (the default) or "orthographic".
+    pub r#type: Option<String>,
+    /// An orthographic camera's view width in scene units.
+    pub width: Option<f32>,
 }
 
 fn default_up() -> V3 {
@@ -138,6 +142,8 @@ pub struct PhotonsDesc {
     pub caustic: u64,
     /// Photons emitted for the volume map.
     pub volume: u64,
+    /// Photons emitted for the volume caustic map (default: `volume`).
+    pub volume_caustic: Option<u64>,
     /// Photons gathered per radiance estimate.
     pub k: u32,
     /// Largest gather radius (default 2 % of the scene's bounding-box diagonal).
@@ -164,6 +170,14 @@ pub struct PhotonsDesc {
     pub irradiance_cache_accuracy: f32,
     /// Rays per irradiance record.
     pub irradiance_cache_rays: u32,
+    /// Photons per volume estimate.
+    pub volume_k: u32,
+    /// Largest volume gather radius (default 5 % of the bounding-box diagonal).
+    pub volume_max_radius: Option<f32>,
+    /// "beam" or "march".
+    pub volume_estimate: String,
+    /// The march's step (default half the largest volume radius).
+    pub volume_step: Option<f32>,
 }
 
 impl Default for PhotonsDesc {
@@ -172,6 +186,7 @@ impl Default for PhotonsDesc {
             global: 100_000,
             caustic: 100_000,
             volume: 0,
+            volume_caustic: None,
             k: 100,
             max_radius: None,
             filter: "cone".into(),
@@ -184,6 +199,10 @@ impl Default for PhotonsDesc {
             irradiance_cache: true,
             irradiance_cache_accuracy: 0.2,
             irradiance_cache_rays: 512,
+            volume_k: 50,
+            volume_max_radius: None,
+            volume_estimate: "beam".into(),
+            volume_step: None,
         }
     }
 }
@@ -272,6 +291,8 @@ pub enum MaterialDesc {
         #[serde(default = "max_error005")]
         max_error: f32,
     },
+    /// No surface: a null boundary of a medium.
+    Interface {},
 }
 
 /// `[media.NAME]`.
@@ -287,6 +308,26 @@ pub enum MediumDesc {
         /// Mean cosine of the phase function.
         #[serde(default)]
         g: f32,
+    },
+    /// A density grid from a `.vol` file, times the coefficients.
+    Grid {
+        /// Path relative to the scene file.
+        file: String,
+        /// Absorption per scene unit at density 1.
+        sigma_a: V3,
+        /// Scattering per scene unit at density 1.
+        sigma_s: V3,
+        /// Mean cosine of the phase function.
+        #[serde(default)]
+        g: f32,
+        /// Uniform or per-axis scale of the file's box.
+        #[serde(default)]
+        scale: ScaleDesc,
+        /// Rotation about an axis.
+        rotate: Option<RotateDesc>,
+        /// Translation.
+        #[serde(default)]
+        translate: V3,
     },
 }
 

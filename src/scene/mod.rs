@@ -1,7 +1,18 @@
-//! A loaded, validated scene: shapes with their BVH, materials, lights,
-//! camera and the image it makes. Immutable and `Sync`: every pass shares
-//! it by reference across threads. How to render it (integrator, samples,
-//! photon parameters) is not the scene's: see [`crate::settings`].
+//! A loaded, validated scene: shapes with their BVH, materials, media,
+//! lights, camera and the image it makes. Immutable and `Sync`: every pass
+//! shares it by reference across threads. How to render it (integrator,
+//! samples, photon parameters) is not the scene's: see
+//! [`crate::settings`].
+//!
+//! Where media are: `render.medium` fills all space outside closed
+//! shapes, a closed shape (a sphere, a closed mesh) holds its `interior`
+//! or vacuum, and an open shape (a quad, an open mesh) lies in the medium
+//! around it. The loader works out, once, which medium each side of each
+//! surface faces ([`Shape::inside`], [`Shape::outside`]), so a ray that
+//! leaves a surface knows its medium from the side it leaves by alone
+//! ([`Scene::medium_after`]). Tracing passes straight through null
+//! boundaries (the `interface` material) and hands each medium segment on
+//! the way to the caller ([`Scene::pass`]).
 
 pub mod build;
 pub mod desc;
@@ -20,7 +31,9 @@ use crate::error::Location;
 use crate::light::{Light, LightContext};
 use crate::material::{Material, Shading};
 use crate::math::{Ray, Vec3, spawn_epsilon};
+use crate::medium::Medium;
 use crate::sampling::Discrete;
+use crate::sampling::Rng;
 use crate::settings::ImageSettings;
 use crate::shape::{Bounds, Geometry};
 use std::path::PathBuf;
@@ -34,6 +47,17 @@ pub struct Shape {
     pub emission: Option<Rgb>,
     /// Index into [`Scene::lights`] when emissive.
     pub light: Option<u32>,
+    /// Whether the surface is closed (a sphere, a closed mesh).
+    pub closed: bool,
+    /// The sign of the front normal against the outward direction (1 but
+    /// for a closed mesh wound inward).
+    pub outward: f32,
+    /// The medium inside a closed shape (its `interior`; `None`: vacuum);
+    /// for an open shape, the medium around it.
+    pub inside: Option<u32>,
+    /// The medium outside: that of the innermost closed shape holding this
+    /// one, or `render.medium`.
+    pub outside: Option<u32>,
 }
 
 /// Everything about a ray's closest hit that shading needs.
@@ -84,8 +108,39 @@ pub struct Scene {
     /// What the loader found doubtful but could render (the command line
     /// prints each on stderr).
     pub warnings: Vec<String>,
+    /// Participating media, by index.
+    pub media: Vec<Medium>,
+    /// Each medium's name (for reports and errors).
+    pub medium_names: Vec<String>,
+    /// The medium filling space outside closed shapes (`render.medium`).
+    pub medium: Option<u32>,
+    /// The medium the camera is in.
+    pub camera_medium: Option<u32>,
+    /// The medium each light emits into, by light index (empty without
+    /// media).
+    pub light_media: Vec<Option<u32>>,
+    /// Whether any shape is a null boundary (`interface`): tracing then
+    /// has surfaces to pass through.
+    pub has_interfaces: bool,
     accel: Accel,
 }
+
+/// Where a ray passed by [`Scene::pass`] ended.
+#[derive(Debug, Clone, Copy)]
+pub enum Passed {
+    /// At a surface that scatters (its `t` counts from the ray's origin,
+    /// across the interfaces passed).
+    Surface(Hit),
+    /// It left the scene.
+    Escaped,
+    /// A segment's visitor stopped it in a medium.
+    Stopped,
+}
+
+/// The fixed direction of the probe rays that find which medium holds a
+/// point: off every axis, so it does not run along the edges of boxes
+/// built from quads.
+const PROBE_DIR: Vec3 = Vec3::new(0.572_705_1, 0.617_914_5, 0.538_606_4);
 
 impl Scene {
     /// Scene facts lights need.
@@ -169,20 +224,148 @@ impl Scene {
         self.light_distribution.prob(i)
     }
 
-    /// The fraction of light that travels from `from` toward `wi` over
-    /// `dist` unabsorbed: 1 or 0 (blocked) in vacuum. Participating media
-    /// will make it a colour.
+    /// The medium a ray leaving `hit` in direction `dir` travels in: by
+    /// the side of the surface it leaves by.
+    #[must_use]
+    pub fn medium_after(&self, hit: &Hit, dir: Vec3) -> Option<u32> {
+        let s = &self.shapes[hit.shape as usize];
+        if s.closed && dir.dot(hit.shading.ng) * s.outward < 0.0 { s.inside } else { s.outside }
+    }
+
+    /// Follow `ray`, starting in `medium`, straight through null boundaries
+    /// to the first surface that scatters, before `ray.t_max`. Each stretch
+    /// inside a medium goes to `segment(ray, end, medium)` first (the
+    /// stretch runs from the segment ray's origin to `end` along it); a
+    /// visitor that returns false stops the ray there.
+    pub fn pass(
+        &self,
+        mut ray: Ray,
+        mut medium: Option<u32>,
+        mut segment: impl FnMut(&Ray, f32, u32) -> bool,
+    ) -> Passed {
+        let mut travelled = 0.0f32;
+        loop {
+            let found = self.intersect(&ray);
+            if let Some(m) = medium {
+                let end = found.map_or(ray.t_max, |h| h.t);
+                if !segment(&ray, end, m) {
+                    return Passed::Stopped;
+                }
+            }
+            let Some(mut hit) = found else { return Passed::Escaped };
+            if !self.has_interfaces || !self.material(&hit).is_interface() {
+                hit.t += travelled;
+                return Passed::Surface(hit);
+            }
+            medium = self.medium_after(&hit, ray.dir);
+            travelled += hit.t;
+            ray = Ray { origin: hit.p, dir: ray.dir, t_max: ray.t_max - hit.t, from_prim: hit.prim };
+        }
+    }
+
+    /// The fraction of light that travels along `ray` (in `medium` at its
+    /// origin) over `dist` unabsorbed: 0 where a surface other than a null
+    /// boundary blocks it, else the product of the media's transmittances
+    /// on the way (exact in homogeneous media, an unbiased estimate by
+    /// ratio tracking in grids, drawing from `rng`).
     ///
     /// The segment stops short of its far end by the rounding error of a
     /// point there ([`spawn_epsilon`] of its coordinates), so the light's own
     /// surface does not block it; a fixed fraction of the length would not
     /// do: for smallpt's light (radius 600) 1e-4 of the distance is 0.06,
     /// enough to see light-sphere points hidden just above the ceiling.
+    pub fn transmittance(&self, mut ray: Ray, dist: f32, medium: Option<u32>, rng: &mut Rng) -> Rgb {
+        ray.t_max = if dist.is_finite() { dist - spawn_epsilon(ray.origin + ray.dir * dist) } else { f32::INFINITY };
+        if ray.t_max <= 0.0 {
+            return Rgb::ONE;
+        }
+        if !self.has_interfaces {
+            // Nothing to pass through: any hit blocks, and one medium spans the ray.
+            if self.accel.occluded(&ray) {
+                return Rgb::ZERO;
+            }
+            return medium.map_or(Rgb::ONE, |m| self.media[m as usize].transmittance(&ray, ray.t_max, rng));
+        }
+        let mut tr = Rgb::ONE;
+        let passed = self.pass(ray, medium, |r, end, m| {
+            tr *= self.media[m as usize].transmittance(r, end, rng);
+            tr != Rgb::ZERO
+        });
+        if matches!(passed, Passed::Escaped) { tr } else { Rgb::ZERO }
+    }
+
+    /// [`Self::transmittance`] of a shadow ray leaving the surface at
+    /// `from` toward `wi`.
+    pub fn transmittance_from(&self, from: &Hit, wi: Vec3, dist: f32, rng: &mut Rng) -> Rgb {
+        self.transmittance(spawn(from, wi), dist, self.medium_after(from, wi), rng)
+    }
+
+    /// The medium at point `p`, ignoring shape `skip`: a probe ray counts
+    /// its crossings of each closed shape; the shapes crossed an odd
+    /// number of times hold `p`, and the innermost of them is the first
+    /// one the probe leaves. Outside them all, `render.medium`. Used once
+    /// per shape and for the camera at load time.
     #[must_use]
-    pub fn transmittance(&self, from: &Hit, wi: Vec3, dist: f32) -> Rgb {
-        let mut ray = spawn(from, wi);
-        ray.t_max = if dist.is_finite() { dist - spawn_epsilon(from.p + wi * dist) } else { f32::INFINITY };
-        if ray.t_max > 0.0 && self.accel.occluded(&ray) { Rgb::ZERO } else { Rgb::ONE }
+    pub fn medium_at(&self, p: Vec3, skip: Option<u32>) -> Option<u32> {
+        let mut ray = Ray::new(p, PROBE_DIR);
+        // (shape, crossings), in the order the probe first meets them.
+        let mut crossed: Vec<(u32, u32)> = Vec::new();
+        // Bounded, in case coincident surfaces hand the probe back and forth.
+        for _ in 0..100_000 {
+            let Some(h) = self.accel.intersect(&ray) else { break };
+            let (t, shape, prim) = (h.t, self.accel.owner(h.prim).0, h.prim);
+            if Some(shape) != skip && self.shapes[shape as usize].closed {
+                match crossed.iter_mut().find(|(s, _)| *s == shape) {
+                    Some((_, n)) => *n += 1,
+                    None => crossed.push((shape, 1)),
+                }
+            }
+            ray = Ray { origin: ray.at(t), dir: PROBE_DIR, t_max: f32::INFINITY, from_prim: prim };
+        }
+        match crossed.iter().find(|(_, n)| n % 2 == 1) {
+            Some(&(shape, _)) => self.shapes[shape as usize].inside,
+            None => self.medium,
+        }
+    }
+
+    /// Work out which medium each side of each surface faces and which the
+    /// camera is in (see the module doc); the shapes' `inside` holds their
+    /// `interior` on entry.
+    pub(crate) fn place_media(&mut self) {
+        if self.media.is_empty() {
+            return;
+        }
+        let outside: Vec<Option<u32>> = (0..self.shapes.len())
+            .map(|i| {
+                let p = self.geometry[i].sample_area(crate::math::Vec2::splat(0.5)).p;
+                self.medium_at(p, Some(i as u32))
+            })
+            .collect();
+        for (shape, out) in self.shapes.iter_mut().zip(outside) {
+            shape.outside = out;
+            if !shape.closed {
+                shape.inside = out;
+            }
+        }
+        self.camera_medium = self.medium_at(self.camera.position(), None);
+        self.light_media = (0..self.lights.len())
+            .map(|i| match &self.lights[i] {
+                Light::Area { shape, .. } => {
+                    // The front side emits: outward unless a closed mesh faces in.
+                    let s = &self.shapes[*shape as usize];
+                    if s.closed && s.outward < 0.0 { s.inside } else { s.outside }
+                }
+                Light::Point { position, .. } | Light::Spot { position, .. } => self.medium_at(*position, None),
+                // From beyond the scene's bounds.
+                Light::Directional { .. } | Light::Background { .. } => self.medium,
+            })
+            .collect();
+    }
+
+    /// The medium light `i` emits into.
+    #[must_use]
+    pub fn emission_medium(&self, i: usize) -> Option<u32> {
+        self.light_media.get(i).copied().flatten()
     }
 }
 

@@ -9,7 +9,9 @@ use crate::error::Result;
 use crate::math::Vec3;
 use crate::pixel_filter::PixelFilter;
 use crate::sampler::SamplerKind;
-use crate::settings::{Filter, Gather, ImageSettings, IntegratorKind, PhotonSettings, Sampling, UNLIMITED_DEPTH};
+use crate::settings::{
+    Filter, Gather, ImageSettings, IntegratorKind, PhotonSettings, Sampling, UNLIMITED_DEPTH, VolumeEstimate,
+};
 use std::collections::BTreeSet;
 
 /// Largest image the renderer agrees to allocate (pixels): 2^28, a 3 GiB film.
@@ -128,9 +130,6 @@ pub(super) fn render_settings(ctx: &Ctx, r: &RenderDesc) -> Result<RenderParts> 
     }
     let spp = ctx.count(&at("spp"), r.spp, 1, MAX_SPP)?;
     let max_depth = depth(ctx, &at("max_depth"), &r.max_depth)?;
-    if r.medium.is_some() {
-        return Err(ctx.err(&at("medium"), "participating media are not supported yet"));
-    }
     let radius = r.pixel_filter_radius.map(|v| ctx.positive(&at("pixel_filter_radius"), v)).transpose()?;
     let filters =
         [("box", PixelFilter::Box), ("tent", PixelFilter::Tent { radius: 1.0 }), ("tent-2x2", PixelFilter::Tent2x2)];
@@ -169,7 +168,10 @@ pub(super) fn photon_settings(
 ) -> Result<PhotonSettings> {
     let at = |key| [Key::Name("photons"), Key::Name(key)];
     let k = ctx.count(&at("k"), p.k, 1, MAX_K)?;
-    for (key, n) in [("global", p.global), ("caustic", p.caustic), ("volume", p.volume)] {
+    let volume_caustic = p.volume_caustic.unwrap_or(p.volume);
+    for (key, n) in
+        [("global", p.global), ("caustic", p.caustic), ("volume", p.volume), ("volume_caustic", volume_caustic)]
+    {
         if n > MAX_PHOTONS {
             return Err(ctx.err(&at(key), format!("{n} photons is more than the {MAX_PHOTONS} a map may hold")));
         }
@@ -187,6 +189,20 @@ pub(super) fn photon_settings(
     let gather =
         ctx.one_of(&at("gather"), &p.gather, &[("final", Gather::Final), ("direct", Gather::GlobalEstimate)], &[])?;
     let final_gather_rays = ctx.count(&at("final_gather_rays"), p.final_gather_rays, 1, MAX_FINAL_GATHER_RAYS)?;
+    let volume_max_radius = match p.volume_max_radius {
+        Some(r) => ctx.positive(&at("volume_max_radius"), r)?,
+        None => 0.05 * (bounds.1 - bounds.0).length(),
+    };
+    let volume_estimate = ctx.one_of(
+        &at("volume_estimate"),
+        &p.volume_estimate,
+        &[("beam", VolumeEstimate::Beam), ("march", VolumeEstimate::March)],
+        &[],
+    )?;
+    let volume_step = match p.volume_step {
+        Some(s) => ctx.positive(&at("volume_step"), s)?,
+        None => 0.5 * volume_max_radius,
+    };
     let depth_or_max = |key, d: &Option<MaxDepthDesc>| d.as_ref().map_or(Ok(max_depth), |d| depth(ctx, &at(key), d));
     Ok(PhotonSettings {
         specular_depth: depth_or_max("specular_depth", &p.specular_depth)?,
@@ -194,6 +210,7 @@ pub(super) fn photon_settings(
         global: p.global,
         caustic: p.caustic,
         volume: p.volume,
+        volume_caustic,
         k,
         max_radius,
         filter,
@@ -215,5 +232,9 @@ pub(super) fn photon_settings(
             16,
             MAX_FINAL_GATHER_RAYS,
         )?,
+        volume_k: ctx.count(&at("volume_k"), p.volume_k, 1, MAX_K)?,
+        volume_max_radius,
+        volume_estimate,
+        volume_step,
     })
 }

@@ -74,6 +74,8 @@ pub struct MediumVertex {
     pub bounces: u32,
     /// Whether every scattering before this one was specular.
     pub only_specular: bool,
+    /// Whether any scattering before this one was at a surface.
+    pub after_surface: bool,
     /// The medium's index in the scene.
     pub medium: u32,
 }
@@ -183,7 +185,9 @@ pub fn walk<S: LightSink>(
                     return;
                 }
                 power *= weight / survive;
-                let v = MediumVertex { p, toward_light: -ray.dir, power, bounces, only_specular, medium: m };
+                let after_surface = !history.is_empty();
+                let v =
+                    MediumVertex { p, toward_light: -ray.dir, power, bounces, only_specular, after_surface, medium: m };
                 if !sink.medium_vertex(&v, rng) {
                     return;
                 }

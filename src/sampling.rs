@@ -33,6 +33,8 @@ pub enum Pass {
     IrradianceCache = 7,
     /// Volume-caustic-map photons.
     VolumeCausticPhotons = 8,
+    /// Volume-map photons aimed at the media.
+    VolumeDirectPhotons = 9,
 }
 
 /// SplitMix64 finaliser: a bijective, well-mixing hash of a 64-bit word.

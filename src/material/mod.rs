@@ -125,6 +125,12 @@ impl Lobe {
     pub fn is_specular(self) -> bool {
         self.contains(Lobe::SPECULAR)
     }
+
+    /// Whether no flag is set (no lobe scattered yet).
+    #[must_use]
+    pub fn is_empty(self) -> bool {
+        self.0 == 0
+    }
 }
 
 impl std::ops::BitOr for Lobe {

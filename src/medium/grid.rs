@@ -299,13 +299,18 @@ impl GridMedium {
         }
     }
 
-    /// Delta (spectral) tracking along `ray` up to `t_max`: see the module
-    /// doc. An absorption returns weight 0.
-    pub fn sample_distance(&self, ray: &Ray, t_max: f32, rng: &mut Rng) -> FreeFlight {
+    /// The tentative collisions along `ray` before `t_max`: distances drawn
+    /// against each majorant cell's majorant in turn, in order, each passed
+    /// to `collide(t, density there, majorant, rng)` until it returns
+    /// false. Both trackers below are this walk with a rule per collision.
+    fn tentative_collisions(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        rng: &mut Rng,
+        mut collide: impl FnMut(f32, f32, f32, &mut Rng) -> bool,
+    ) {
         let scale = self.majorant_scale();
-        let sigma_t = self.sigma_a + self.sigma_s;
-        let mut weight = Rgb::ONE;
-        let mut event = None;
         self.walk_cells(ray, t_max, |enter, exit, densest| {
             let m = densest * scale;
             if m <= 0.0 {
@@ -317,23 +322,35 @@ impl GridMedium {
                 if t >= exit {
                     return true;
                 }
-                let density = self.density(ray.at(t));
-                let ss = self.sigma_s * density;
-                let sn = (Rgb::splat(m) - sigma_t * density).max(Rgb::ZERO);
-                let (mean_s, mean_n) = (ss.element_sum() / 3.0, sn.element_sum() / 3.0);
-                let u = rng.f32() * m;
-                if u < mean_s {
-                    weight *= ss / mean_s;
-                    event = Some(FreeFlight { t, scattered: true, f: weight, pdf: Rgb::ONE });
+                if !collide(t, self.density(ray.at(t)), m, rng) {
                     return false;
                 }
-                if u < mean_s + mean_n {
-                    weight *= sn / mean_n;
-                    continue;
-                }
-                event = Some(FreeFlight { t, scattered: false, f: Rgb::ZERO, pdf: Rgb::ONE });
+            }
+        });
+    }
+
+    /// Delta (spectral) tracking along `ray` up to `t_max`: see the module
+    /// doc. An absorption returns weight 0.
+    pub fn sample_distance(&self, ray: &Ray, t_max: f32, rng: &mut Rng) -> FreeFlight {
+        let sigma_t = self.sigma_a + self.sigma_s;
+        let mut weight = Rgb::ONE;
+        let mut event = None;
+        self.tentative_collisions(ray, t_max, rng, |t, density, m, rng| {
+            let ss = self.sigma_s * density;
+            let sn = (Rgb::splat(m) - sigma_t * density).max(Rgb::ZERO);
+            let (mean_s, mean_n) = (ss.element_sum() / 3.0, sn.element_sum() / 3.0);
+            let u = rng.f32() * m;
+            if u < mean_s {
+                weight *= ss / mean_s;
+                event = Some(FreeFlight { t, scattered: true, f: weight, pdf: Rgb::ONE });
                 return false;
             }
+            if u < mean_s + mean_n {
+                weight *= sn / mean_n;
+                return true;
+            }
+            event = Some(FreeFlight { t, scattered: false, f: Rgb::ZERO, pdf: Rgb::ONE });
+            false
         });
         event.unwrap_or(FreeFlight { t: t_max, scattered: false, f: weight, pdf: Rgb::ONE })
     }
@@ -341,29 +358,18 @@ impl GridMedium {
     /// Ratio tracking along `ray` up to `t_max`: an unbiased estimate of
     /// the transmittance per channel.
     pub fn transmittance(&self, ray: &Ray, t_max: f32, rng: &mut Rng) -> Rgb {
-        let scale = self.majorant_scale();
         let sigma_t = self.sigma_a + self.sigma_s;
         let mut tr = Rgb::ONE;
-        self.walk_cells(ray, t_max, |enter, exit, densest| {
-            let m = densest * scale;
-            if m <= 0.0 {
-                return true;
-            }
-            let mut t = enter;
-            loop {
-                t -= (1.0 - rng.f32()).ln() / m;
-                if t >= exit {
-                    return true;
+        self.tentative_collisions(ray, t_max, rng, |_, density, m, rng| {
+            tr *= (Rgb::ONE - sigma_t * (density / m)).max(Rgb::ZERO);
+            if tr.max_element() < ROULETTE_BELOW {
+                if rng.f32() < 0.5 {
+                    tr = Rgb::ZERO;
+                    return false;
                 }
-                tr *= (Rgb::ONE - sigma_t * (self.density(ray.at(t)) / m)).max(Rgb::ZERO);
-                if tr.max_element() < ROULETTE_BELOW {
-                    if rng.f32() < 0.5 {
-                        tr = Rgb::ZERO;
-                        return false;
-                    }
-                    tr *= 2.0;
-                }
+                tr *= 2.0;
             }
+            true
         });
         tr
     }

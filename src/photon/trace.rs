@@ -104,7 +104,15 @@ pub struct PhotonMaps {
 enum MapKind {
     Global,
     Caustic,
+    /// Every medium scattering but the first straight from the light and
+    /// the L S+ V ones.
     Volume,
+    /// Those of them after a surface scattering (the rest come from
+    /// [`MapKind::VolumeDirect`]).
+    VolumeAfterSurface,
+    /// Those of them before any surface scattering, the photons aimed at
+    /// the media; the path ends at its first surface scattering.
+    VolumeDirect,
     VolumeCaustic,
 }
 
@@ -157,6 +165,16 @@ pub fn photon_pass(
 /// emitted for the volume map, and `volume_caustic` photons aimed at
 /// specular objects (by the caustic pass's projection maps) for the
 /// volume caustic map, each built for the gather's estimate.
+///
+/// When every medium fills a closed shape (no `render.medium`), most
+/// photons of a light that floods the scene (the sun) would never reach
+/// one. The volume map's paths are then split by whether they met a
+/// surface before their first scattering in a medium: those that did come
+/// from `volume` photons emitted everywhere, those that did not (light
+/// straight into the medium, scattered there again and again) from
+/// `volume` more photons aimed at the media's bounding spheres by
+/// projection maps. The two classes are disjoint and each pass is
+/// unbiased for its own, so one map holds both.
 fn volume_pass(
     scene: &Scene,
     settings: &Settings,
@@ -167,20 +185,30 @@ fn volume_pass(
     }
     let p = &settings.photons;
     let build = |photons, n| VolumeMap::build(photons, n, p.volume_estimate, p.volume_k as usize, p.volume_max_radius);
-    let mut maps = [VolumeMap::default(), VolumeMap::default()];
-    for (i, (n, kind, aim)) in [
-        (p.volume, MapKind::Volume, Aim::everywhere(scene)),
-        (p.volume_caustic, MapKind::VolumeCaustic, Aim::at_specular(scene)),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        if n > 0 {
-            let traced = trace_chunks(scene, settings, n, &aim, kind, progress);
-            maps[i] = build(concat(traced.iter().map(|c| c.volume.as_slice()))?, n)?;
+    let targets = if scene.medium.is_none() { medium_targets(scene) } else { Vec::new() };
+    let volume_passes = if targets.is_empty() {
+        vec![(MapKind::Volume, Aim::everywhere(scene))]
+    } else {
+        vec![
+            (MapKind::VolumeAfterSurface, Aim::everywhere(scene)),
+            (MapKind::VolumeDirect, Aim::toward(scene, &targets)),
+        ]
+    };
+    let mut volume = Vec::new();
+    for (kind, aim) in &volume_passes {
+        if p.volume > 0 {
+            let traced = trace_chunks(scene, settings, p.volume, aim, *kind, progress);
+            volume.extend(concat(traced.iter().map(|c| c.volume.as_slice()))?);
         }
     }
-    let [volume, caustic] = maps;
+    let volume = if p.volume > 0 { build(volume, p.volume)? } else { VolumeMap::default() };
+    let caustic = if p.volume_caustic > 0 {
+        let traced =
+            trace_chunks(scene, settings, p.volume_caustic, &Aim::at_specular(scene), MapKind::VolumeCaustic, progress);
+        build(concat(traced.iter().map(|c| c.volume.as_slice()))?, p.volume_caustic)?
+    } else {
+        VolumeMap::default()
+    };
     Ok((volume, caustic))
 }
 
@@ -200,14 +228,19 @@ impl Aim {
     /// Lights by power times the fraction of their emission aimed at
     /// specular shapes.
     fn at_specular(scene: &Scene) -> Self {
+        // No specular shape: no photon can follow L S+ D.
+        Self::toward(scene, &specular_targets(scene))
+    }
+
+    /// Lights by power times the fraction of their emission aimed at
+    /// `targets` (none: no photon is emitted).
+    fn toward(scene: &Scene, targets: &[Target]) -> Self {
         let ctx = scene.light_context();
-        let targets = specular_targets(scene);
         if targets.is_empty() {
-            // No specular shape: no photon can follow L S+ D.
             return Aim { lights: Discrete::default(), maps: vec![None; scene.lights.len()] };
         }
         let maps: Vec<Option<ProjectionMap>> =
-            scene.lights.iter().map(|l| ProjectionMap::build(l, &ctx, &targets)).collect();
+            scene.lights.iter().map(|l| ProjectionMap::build(l, &ctx, targets)).collect();
         let weights = scene
             .lights
             .iter()
@@ -215,6 +248,17 @@ impl Aim {
             .map(|(l, m)| f64::from(l.selection_weight(&ctx) * m.as_ref().map_or(1.0, |m| m.fraction)));
         Aim { lights: Discrete::new(weights), maps }
     }
+}
+
+/// Bounding spheres of the closed shapes that hold a medium.
+fn medium_targets(scene: &Scene) -> Vec<Target> {
+    scene
+        .shapes
+        .iter()
+        .zip(&scene.geometry)
+        .filter(|(s, _)| s.closed && s.inside.is_some())
+        .map(|(_, g)| g.bounding_sphere())
+        .collect()
 }
 
 /// Bounding spheres of every shape photons do not land on (delta, sharp
@@ -261,7 +305,8 @@ fn trace_chunks(
     let pass = match kind {
         MapKind::Global => Pass::GlobalPhotons,
         MapKind::Caustic => Pass::CausticPhotons,
-        MapKind::Volume => Pass::VolumePhotons,
+        MapKind::Volume | MapKind::VolumeAfterSurface => Pass::VolumePhotons,
+        MapKind::VolumeDirect => Pass::VolumeDirectPhotons,
         MapKind::VolumeCaustic => Pass::VolumeCausticPhotons,
     };
     let limits = WalkLimits { max_depth: settings.max_depth, max_survival: settings.max_survival() };
@@ -346,6 +391,14 @@ struct MapSink {
 }
 
 impl MapSink {
+    /// Whether the sink fills a volume map.
+    fn is_volume(&self) -> bool {
+        matches!(
+            self.kind,
+            MapKind::Volume | MapKind::VolumeAfterSurface | MapKind::VolumeDirect | MapKind::VolumeCaustic
+        )
+    }
+
     /// Keep the photon of medium scattering `v` in the volume list.
     fn store_volume(&mut self, v: &MediumVertex, flags: u16, rng: &mut Rng) {
         let dither = [rng.f32(), rng.f32(), rng.f32()];
@@ -356,8 +409,7 @@ impl MapSink {
 
 impl LightSink for MapSink {
     fn vertex(&mut self, v: &LightVertex, rng: &mut Rng) {
-        if matches!(self.kind, MapKind::Volume | MapKind::VolumeCaustic) || !surface_class(v.material).stores_photons()
-        {
+        if self.is_volume() || !surface_class(v.material).stores_photons() {
             return;
         }
         let caustic = v.only_specular && v.bounces > 0;
@@ -375,7 +427,11 @@ impl LightSink for MapSink {
     }
 
     fn scattered(&mut self, s: &Scattered) -> bool {
-        !matches!(self.kind, MapKind::Caustic | MapKind::VolumeCaustic) || s.lobe.is_specular()
+        match self.kind {
+            MapKind::Caustic | MapKind::VolumeCaustic => s.lobe.is_specular(),
+            MapKind::VolumeDirect => false,
+            MapKind::Global | MapKind::Volume | MapKind::VolumeAfterSurface => true,
+        }
     }
 
     fn medium_vertex(&mut self, v: &MediumVertex, rng: &mut Rng) -> bool {
@@ -384,8 +440,13 @@ impl LightSink for MapSink {
             MapKind::Caustic => false,
             // Every scattering but a path's first straight from the light
             // and the L S+ V ones (the volume caustic pass's).
-            MapKind::Volume => {
-                if v.bounces > 0 && !v.only_specular {
+            MapKind::Volume | MapKind::VolumeAfterSurface | MapKind::VolumeDirect => {
+                let class = match self.kind {
+                    MapKind::VolumeAfterSurface => v.after_surface,
+                    MapKind::VolumeDirect => !v.after_surface,
+                    _ => true,
+                };
+                if v.bounces > 0 && !v.only_specular && class {
                     self.store_volume(v, 0, rng);
                 }
                 true

@@ -280,7 +280,7 @@ mod tests {
         out
     }
 
-    /// The closed form: at distance rho, the estimate's expected
+    /// The closed form: at distance rho, the estimate's expected
     /// value is sigma_s Phi e^(-sigma_t rho) / (16 pi^2 rho^2) (isotropic
     /// phase). Averaged over points on the sphere of radius rho (each
     /// point's estimate is correlated with its neighbours', so the spread

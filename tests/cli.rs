@@ -433,3 +433,17 @@ fn compare_prints_the_metrics_and_refuses_bad_input() {
     assert_eq!(r.code, 2);
     assert!(r.stderr.contains("outside"), "{}", r.stderr);
 }
+
+/// `--show-photons volume` draws the volume maps' photons, seen through
+/// the smoke's null boundary: a picture with dots, exit 0.
+#[test]
+fn show_photons_draws_the_volume_maps() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::shipped("smoke.toml");
+    let args = [scene.to_str().unwrap(), "--show-photons", "volume", "--width", "48", "--height", "48", "-o", "v.exr"];
+    let r = run(dir.path(), &[&args[..], &["--quiet"]].concat());
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let image = photon_render::imagefile::read(&dir.path().join("v.exr")).unwrap();
+    let lit = image.pixels.iter().filter(|p| p.max_element() > 0.0).count();
+    assert!(lit > 20, "only {lit} photon dots");
+}

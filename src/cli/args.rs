@@ -74,6 +74,8 @@ pub enum ShownMap {
     Global,
     /// The caustic map.
     Caustic,
+    /// The volume map and the volume caustic map.
+    Volume,
 }
 
 /// `photon-render compare`: the errors of an image against a reference,

@@ -169,6 +169,10 @@ fn render_one(
             // The caustic map is built for final gathering only.
             settings.photons.gather = Gather::Final;
         }
+        Some(ShownMap::Volume) => {
+            settings.photons.global = 0;
+            settings.photons.caustic = 0;
+        }
         None => {}
     }
     if cli.show_photons.is_some() {
@@ -188,8 +192,12 @@ fn render_one(
         return Err(Error::Usage("--show-photons and --show-cache need the photon integrator".into()));
     };
     let image = match (cli.show_photons, &p.cache) {
-        (Some(ShownMap::Global), _) => show_photons(scene, &p.data.maps.global)?,
-        (Some(ShownMap::Caustic), _) => show_photons(scene, &p.data.maps.caustic)?,
+        (Some(ShownMap::Global), _) => show_photons(scene, &p.data.maps.global.photons())?,
+        (Some(ShownMap::Caustic), _) => show_photons(scene, &p.data.maps.caustic.photons())?,
+        (Some(ShownMap::Volume), _) => {
+            let maps = &p.data.maps;
+            show_photons(scene, &[maps.volume.photons(), maps.volume_caustic.photons()].concat())?
+        }
         (None, Some(cache)) => show_cache(scene, cache)?,
         (None, None) => return Err(Error::Usage("--show-cache: no irradiance cache was built".into())),
     };

@@ -1,22 +1,24 @@
 //! Pictures of what an integrator prepared, as the camera sees it: the
-//! photons of a map (Jensen's photon-map picture) and the irradiance
-//! cache's records, each a dot on black.
+//! photons of a map or of the volume maps (Jensen's photon-map picture)
+//! and the irradiance cache's records, each a dot on black.
 
 use crate::color::Rgb;
 use crate::error::Result;
 use crate::integrator::irradiance_cache::IrradianceCache;
 use crate::math::Vec3;
+use crate::photon::Photon;
 use crate::raster::Image;
-use crate::scene::Scene;
+use crate::scene::{Passed, Scene};
 use rayon::prelude::*;
 
-/// Jensen's photon-map picture: each photon of `map` the camera can see, as
-/// a dot of its colour at full brightness, on black.
+/// Jensen's photon-map picture: each of `photons` the camera can see (a
+/// map's, or the volume maps' in their media), as a dot of its colour at
+/// full brightness, on black.
 ///
 /// # Errors
 /// When the film cannot be allocated.
-pub fn show_photons(scene: &Scene, map: &crate::photon::PhotonMap) -> Result<Image> {
-    let dots: Vec<(Vec3, Rgb)> = map.photons().iter().map(|ph| (ph.pos(), ph.flux())).collect();
+pub fn show_photons(scene: &Scene, photons: &[Photon]) -> Result<Image> {
+    let dots: Vec<(Vec3, Rgb)> = photons.iter().map(|ph| (ph.pos(), ph.flux())).collect();
     draw_dots(scene, &dots)
 }
 
@@ -44,8 +46,11 @@ fn draw_dots(scene: &Scene, points: &[(Vec3, Rgb)]) -> Result<Image> {
             let to = p - eye;
             let dist = to.length();
             let ray = crate::math::Ray::new(eye, to / dist);
-            // Visible if nothing is hit clearly before the point.
-            if scene.intersect(&ray).is_some_and(|h| h.t < dist * (1.0 - 1e-3)) {
+            // Visible if no surface but null boundaries is hit clearly
+            // before the point (media are seen through).
+            if let Passed::Surface(h) = scene.pass(ray, None, |_, _, _| true)
+                && h.t < dist * (1.0 - 1e-3)
+            {
                 return None;
             }
             let m = c.max_element();

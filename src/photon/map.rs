@@ -337,6 +337,19 @@ impl PhotonMap {
     }
 }
 
+/// The squared gather radius of the neighbours `found` of a k-nearest
+/// query, and the index of the photon that defines it and is left out of
+/// the sum (see the module doc): with k found, the farthest; with fewer,
+/// the maximum radius and none left out (`usize::MAX`).
+#[must_use]
+pub fn gather_radius(found: &[Neighbor], k: usize, max_d2: f32) -> (f32, usize) {
+    if found.len() < k {
+        return (max_d2, usize::MAX);
+    }
+    let far = found.iter().enumerate().max_by(|a, b| a.1.d2.total_cmp(&b.1.d2));
+    far.map_or((max_d2, usize::MAX), |(i, nb)| (nb.d2, i))
+}
+
 /// The estimate from the neighbours `found` of `x` (at most k).
 fn estimate_from(
     x: Vec3,
@@ -350,12 +363,7 @@ fn estimate_from(
         return Rgb::ZERO;
     }
     // With k found, the farthest defines r and is left out (see the module doc).
-    let (r2, skip) = if found.len() >= params.k {
-        let far = found.iter().enumerate().max_by(|a, b| a.1.d2.total_cmp(&b.1.d2)).map(|(i, nb)| (nb.d2, i));
-        far.map_or((max_d2, usize::MAX), |(d2, i)| (d2, i))
-    } else {
-        (max_d2, usize::MAX)
-    };
+    let (r2, skip) = gather_radius(found, params.k, max_d2);
     if r2 <= 0.0 {
         return Rgb::ZERO;
     }

@@ -26,7 +26,7 @@
 //! hierarchy (32-byte nodes, about one per two photons): about 65 bytes
 //! per photon in all.
 
-use super::map::{Neighbors, PhotonMap, morton_order};
+use super::map::{Neighbors, PhotonMap, gather_radius, morton_order};
 use super::record::Photon;
 use crate::color::Rgb;
 use crate::math::{Ray, Vec3};
@@ -218,12 +218,7 @@ impl VolumeMap {
         if scratch.is_empty() {
             return Rgb::ZERO;
         }
-        let (r2, skip) = if scratch.len() >= k {
-            let far = scratch.iter().enumerate().max_by(|a, b| a.1.d2.total_cmp(&b.1.d2));
-            far.map_or((max_d2, usize::MAX), |(i, nb)| (nb.d2, i))
-        } else {
-            (max_d2, usize::MAX)
-        };
+        let (r2, skip) = gather_radius(scratch, k, max_d2);
         if r2 <= 0.0 {
             return Rgb::ZERO;
         }

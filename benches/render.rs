@@ -86,7 +86,7 @@ fn path_samples(c: &mut Criterion) {
     let mut g = c.benchmark_group("path_samples");
     g.sample_size(10);
     for name in ["cornell-box.toml", "smallpt.toml"] {
-        let Loaded { scene: s, settings } = scene(name);
+        let Loaded { scene: s, settings, .. } = scene(name);
         let tracer = PathTracer { settings };
         let n = 20_000u64;
         g.throughput(Throughput::Elements(n));
@@ -271,7 +271,7 @@ mod baseline {
 /// without precomputed irradiance.
 fn photon_integrator(c: &mut Criterion) {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-    let Loaded { scene: s, settings } = scene("cornell-caustics.toml");
+    let Loaded { scene: s, settings, .. } = scene("cornell-caustics.toml");
     let (global, caustic) = (settings.photons.global, settings.photons.caustic);
     let mut g = c.benchmark_group("photon");
     g.sample_size(10);
@@ -293,7 +293,7 @@ fn photon_integrator(c: &mut Criterion) {
     });
     let small = Overrides { width: Some(64), height: Some(64), ..Overrides::default() };
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-caustics.toml");
-    let Loaded { scene: s, settings } = load(&path, &small).unwrap();
+    let Loaded { scene: s, settings, .. } = load(&path, &small).unwrap();
     g.throughput(Throughput::Elements(u64::from(64 * 64 * settings.sampling.spp)));
     for precompute in [true, false] {
         let opts = PhotonPassOptions {

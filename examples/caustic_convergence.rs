@@ -72,7 +72,7 @@ impl Reference {
 
 fn main() {
     let ref_spp: u32 = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(2048);
-    let Loaded { scene: base, settings } = scene(Overrides::default());
+    let Loaded { scene: base, settings, .. } = scene(Overrides::default());
     // The caustic's centre: flux-weighted mean of caustic photons on the floor.
     let maps = photon_pass(&base, &settings, 0, 200_000, PhotonPassOptions::default(), &|_| {})
         .unwrap_or_else(|e| panic!("{e}"));

@@ -174,11 +174,12 @@ impl Film {
     }
 
     /// Write the unnormalised sums, weights, splats and light-path count
-    /// to an EXR, each f64 as a high and a low f32 channel.
+    /// to an EXR, each f64 as a high and a low f32 channel, with the text
+    /// attributes `meta` (name, value) in its header.
     ///
     /// # Errors
     /// Encoding fails, or the file cannot be written.
-    pub fn write_sums(&self, path: &Path) -> Result<()> {
+    pub fn write_sums(&self, path: &Path, meta: &[(String, String)]) -> Result<()> {
         use exr::prelude::{
             AnyChannel, AnyChannels, AttributeValue, Encoding, FlatSamples, Layer, LayerAttributes, Text, WritableImage,
         };
@@ -197,6 +198,9 @@ impl Film {
         pair("weight", self.weights.clone());
         let mut attributes = LayerAttributes::named("film");
         attributes.other.insert(Text::from("lightPaths"), AttributeValue::F64(self.light_paths));
+        for (name, value) in meta {
+            attributes.other.insert(Text::from(name.as_str()), AttributeValue::Text(Text::from(value.as_str())));
+        }
         let layer =
             Layer::new((w, h), attributes, Encoding::FAST_LOSSLESS, AnyChannels::sort(channels.into_iter().collect()));
         let mut buf = std::io::Cursor::new(Vec::new());
@@ -207,11 +211,12 @@ impl Film {
         write_atomically(path, &buf.into_inner())
     }
 
-    /// Read a film written by [`Film::write_sums`].
+    /// Read a film written by [`Film::write_sums`], with its text
+    /// attributes sorted by name.
     ///
     /// # Errors
     /// The file is missing, or not such a film.
-    pub fn read_sums(path: &Path) -> Result<Film> {
+    pub fn read_sums(path: &Path) -> Result<(Film, Vec<(String, String)>)> {
         use exr::prelude::{AttributeValue, FlatSamples, ReadChannels, ReadLayers, Text};
         let fail = |msg: String| Error::Input { path: path.to_path_buf(), msg };
         let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read ({e})")))?;
@@ -250,7 +255,23 @@ impl Film {
             (rgb("sum").map_err(fail)?, rgb("splat").map_err(fail)?, channel("weight").map_err(fail)?);
         let width = u32::try_from(w).map_err(|_| fail(format!("unusable size {w} x {h}")))?;
         let height = u32::try_from(h).map_err(|_| fail(format!("unusable size {w} x {h}")))?;
-        Ok(Film { width, height, sums, weights, splats, light_paths })
+        let mut meta: Vec<(String, String)> = layer
+            .attributes
+            .other
+            .iter()
+            .filter_map(|(name, value)| match value {
+                AttributeValue::Text(t) => Some((name.to_string(), t.to_string())),
+                _ => None,
+            })
+            .collect();
+        meta.sort();
+        Ok((Film { width, height, sums, weights, splats, light_paths }, meta))
+    }
+
+    /// The sum of weights at pixel (x, y) (camera samples that landed).
+    #[must_use]
+    pub fn weight(&self, x: u32, y: u32) -> f64 {
+        self.weights[self.index(x, y)]
     }
 }
 
@@ -293,8 +314,10 @@ mod tests {
         film.add_light_paths(3);
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("part.exr");
-        film.write_sums(&path).unwrap();
-        let back = Film::read_sums(&path).unwrap();
+        let meta = vec![("a".to_string(), "1..2".to_string())];
+        film.write_sums(&path, &meta).unwrap();
+        let (back, back_meta) = Film::read_sums(&path).unwrap();
+        assert_eq!(back_meta, meta);
         for i in 0..4 {
             assert!((back.sums[i] - film.sums[i]).abs().max_element() <= 1e-14 * film.sums[i].abs().max_element());
             assert!((back.splats[i] - film.splats[i]).abs().max_element() <= 1e-14);

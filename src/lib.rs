@@ -26,6 +26,7 @@ pub mod medium;
 pub mod metrics;
 pub mod photon;
 pub mod pixel_filter;
+pub mod plot;
 pub mod raster;
 pub mod render;
 pub mod report;

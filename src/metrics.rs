@@ -81,6 +81,9 @@ pub struct Errors {
     pub signed_mean_error: f64,
     /// The region's mean(Y) / mean(Y_ref) - 1, when a region was given.
     pub region_mean_error: Option<f64>,
+    /// The largest |a - b| / max(|a|, |b|) over every pixel's channels (0
+    /// where both are 0): whether two renders are the same numbers.
+    pub max_relative_difference: f64,
 }
 
 /// Luminance of every pixel, in f64.
@@ -165,7 +168,22 @@ pub fn compare(image: &Image, reference: &Image, region: Option<Region>, light_t
         pixels: pixel_sq.len(),
         signed_mean_error: relative(mean(yi.iter().copied()), ref_mean),
         region_mean_error,
+        max_relative_difference: max_relative_difference(image, reference),
     })
+}
+
+/// The largest relative difference of two images of the same size, channel
+/// by channel (see [`Errors::max_relative_difference`]).
+fn max_relative_difference(a: &Image, b: &Image) -> f64 {
+    a.pixels
+        .iter()
+        .zip(&b.pixels)
+        .flat_map(|(p, q)| (0..3).map(move |c| (f64::from(p[c]), f64::from(q[c]))))
+        .map(|(x, y)| {
+            let scale = x.abs().max(y.abs());
+            if scale == 0.0 { 0.0 } else { (x - y).abs() / scale }
+        })
+        .fold(0.0, f64::max)
 }
 
 /// The mean over pixels of min(Y, `cap`): an image's brightness with the

@@ -23,6 +23,9 @@ pub struct ImageReport {
     pub height: u32,
     /// Samples per pixel.
     pub spp: u32,
+    /// Passes rendered (one sample per pixel each): `spp`, or fewer after
+    /// `--time-limit`, or those of `--pass-range`.
+    pub passes: u32,
     /// Seed.
     pub seed: u64,
     /// Worker threads.

@@ -19,6 +19,8 @@ pub enum IntegratorKind {
     Photon,
     /// The reference path tracer.
     Path,
+    /// Stochastic progressive photon mapping.
+    Sppm,
 }
 
 impl IntegratorKind {
@@ -28,6 +30,7 @@ impl IntegratorKind {
         match self {
             IntegratorKind::Photon => "photon",
             IntegratorKind::Path => "path",
+            IntegratorKind::Sppm => "sppm",
         }
     }
 }
@@ -69,6 +72,8 @@ pub struct Settings {
     pub max_depth: u32,
     /// The photon integrator's parameters.
     pub photons: PhotonSettings,
+    /// Progressive photon mapping's parameters.
+    pub sppm: SppmSettings,
 }
 
 impl Settings {
@@ -171,4 +176,111 @@ pub enum Gather {
     Final,
     /// The global map's radiance estimate at the first non-specular hit.
     GlobalEstimate,
+}
+
+/// `[sppm]` after validation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SppmSettings {
+    /// Photons emitted per pass for the surface map.
+    pub photons_per_pass: u64,
+    /// Photons emitted per pass for each volume map (media only).
+    pub volume_photons_per_pass: u64,
+    /// The fraction of new photons a pass keeps (Knaus and Zwicker's and
+    /// Hachisuka and Jensen's alpha), in (0, 1).
+    pub alpha: f64,
+    /// The first pass's gather radius; `None`: [`SPPM_FOOTPRINTS`] pixel
+    /// footprints at each visible point.
+    pub initial_radius: Option<f32>,
+    /// The first pass's radius of the volume photons' spheres.
+    pub initial_volume_radius: f32,
+    /// How the radius shrinks from pass to pass.
+    pub radius_schedule: RadiusSchedule,
+}
+
+/// Pixel footprints in the default first gather radius of progressive
+/// photon mapping.
+pub const SPPM_FOOTPRINTS: f32 = 3.0;
+
+/// How progressive photon mapping shrinks its gather radius.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RadiusSchedule {
+    /// Knaus and Zwicker's global sequence: pass i's radius depends on i
+    /// alone, so passes are independent images that merge by averaging.
+    Global,
+    /// Hachisuka and Jensen's per-pixel statistics (couples the passes).
+    PerPixel,
+}
+
+impl RadiusSchedule {
+    /// The name used in scene files.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            RadiusSchedule::Global => "global",
+            RadiusSchedule::PerPixel => "per-pixel",
+        }
+    }
+}
+
+/// Passes of a progressive render: indices `start`, `start + stride`, ...
+/// below `end`. A pass is one camera sample per pixel (and, for
+/// progressive photon mapping, one photon pass).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PassSet {
+    /// The first index.
+    pub start: u32,
+    /// One past the last index the set may hold.
+    pub end: u32,
+    /// The step between indices (at least 1).
+    pub stride: u32,
+}
+
+impl PassSet {
+    /// Passes 0 to `n` - 1.
+    #[must_use]
+    pub fn first(n: u32) -> Self {
+        PassSet { start: 0, end: n, stride: 1 }
+    }
+
+    /// The indices, in increasing order.
+    pub fn indices(self) -> impl Iterator<Item = u32> {
+        (self.start..self.end.max(self.start)).step_by(self.stride.max(1) as usize)
+    }
+
+    /// How many passes it holds.
+    #[must_use]
+    pub fn len(self) -> u32 {
+        if self.end <= self.start { 0 } else { (self.end - self.start).div_ceil(self.stride.max(1)) }
+    }
+
+    /// Whether it holds no pass.
+    #[must_use]
+    pub fn is_empty(self) -> bool {
+        self.len() == 0
+    }
+}
+
+impl std::fmt::Display for PassSet {
+    /// `A..B`, or `A..B:S` for a stride S other than 1.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.stride == 1 {
+            write!(f, "{}..{}", self.start, self.end)
+        } else {
+            write!(f, "{}..{}:{}", self.start, self.end, self.stride)
+        }
+    }
+}
+
+/// Knaus and Zwicker's radius schedule: r_(i+1)^2 / r_i^2 = (i + alpha) /
+/// (i + 1) for passes numbered from 1, so pass index `pass` (from 0) has
+/// r^2 / r_1^2 = prod_(j = 1 .. pass) (j + alpha) / (j + 1). The product
+/// is taken in f64 in a fixed order: IEEE arithmetic rounds each step
+/// exactly, so every machine gets the same bits.
+#[must_use]
+pub fn radius_ratio_squared(pass: u32, alpha: f64) -> f64 {
+    let mut r2 = 1.0f64;
+    for j in 1..=u64::from(pass) {
+        r2 *= (j as f64 + alpha) / (j as f64 + 1.0);
+    }
+    r2
 }

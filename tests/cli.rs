@@ -173,7 +173,7 @@ fn image_too_large() {
 fn unknown_and_unsupported_integrators() {
     rejects(&replace("integrator = \"path\"", "integrator = \"magic\""), &[], &[], &["bad.toml:2:14", "magic"]);
     rejects(
-        &replace("integrator = \"path\"", "integrator = \"sppm\""),
+        &replace("integrator = \"path\"", "integrator = \"bdpt\""),
         &[],
         &[],
         &["bad.toml:2:14", "not supported yet"],
@@ -446,4 +446,57 @@ fn show_photons_draws_the_volume_maps() {
     let image = photon_render::imagefile::read(&dir.path().join("v.exr")).unwrap();
     let lit = image.pixels.iter().filter(|p| p.max_element() > 0.0).count();
     assert!(lit > 20, "only {lit} photon dots");
+}
+
+#[test]
+fn bad_sppm_settings_and_pass_ranges_are_refused() {
+    let sppm = replace("integrator = \"path\"", "integrator = \"sppm\"");
+    rejects(&format!("{sppm}[sppm]\nalpha = 1.0\n"), &[], &[], &["bad.toml:21:9", "sppm.alpha", "between 0 and 1"]);
+    rejects(&format!("{sppm}[sppm]\nradius_schedule = \"local\"\n"), &[], &[], &["bad.toml:21:", "local"]);
+    rejects(GOOD, &[], &["--pass-range", "4..2"], &["--pass-range", "holds no pass"]);
+    rejects(GOOD, &[], &["--pass-range", "0..2"], &["--pass-range", ".exr"]);
+    let per_pixel = format!("{sppm}[sppm]\nradius_schedule = \"per-pixel\"\n");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("pp.toml"), per_pixel).unwrap();
+    let r = run(dir.path(), &["pp.toml", "--pass-range", "0..2", "-o", "part.exr", "--quiet"]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("per-pixel") && r.stderr.trim_end().lines().count() == 1, "{}", r.stderr);
+    assert!(images_in(dir.path()).is_empty());
+}
+
+#[test]
+fn parts_merge_on_the_command_line_and_bad_merges_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let sppm = replace("integrator = \"path\"", "integrator = \"sppm\"");
+    std::fs::write(dir.path().join("s.toml"), &sppm).unwrap();
+    std::fs::write(dir.path().join("other.toml"), sppm.replace("[0, 2, 2]", "[0, 2, 1]")).unwrap();
+    for (scene, range, out) in [
+        ("s.toml", "0..2", "a.exr"),
+        ("s.toml", "2..4", "b.exr"),
+        ("s.toml", "1..3", "c.exr"),
+        ("s.toml", "0..4", "all.exr"),
+        ("other.toml", "4..6", "d.exr"),
+    ] {
+        let r = run(dir.path(), &[scene, "--pass-range", range, "-o", out, "--quiet"]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+    }
+    assert_eq!(run(dir.path(), &["merge", "a.exr", "b.exr", "-o", "ab.exr", "--quiet"]).code, 0);
+    assert_eq!(run(dir.path(), &["merge", "all.exr", "-o", "whole.exr", "--quiet"]).code, 0);
+    let a = photon_render::imagefile::read(&dir.path().join("ab.exr")).unwrap();
+    let b = photon_render::imagefile::read(&dir.path().join("whole.exr")).unwrap();
+    assert!(photon_render::metrics::compare(&a, &b, None, 1.0).unwrap().max_relative_difference <= 1e-6);
+    for (parts, expect) in [
+        (vec!["a.exr", "c.exr"], "holds pass 1"),
+        (vec!["a.exr", "d.exr"], "another scene"),
+        (vec!["a.exr", "missing.exr"], "missing.exr"),
+        (vec!["a.exr", "s.toml"], "s.toml"),
+    ] {
+        let mut args = vec!["merge"];
+        args.extend(parts);
+        args.extend(["-o", "bad.png"]);
+        let r = run(dir.path(), &args);
+        assert_eq!(r.code, 2, "{expect}: {}", r.stderr);
+        assert!(r.stderr.contains(expect) && r.stderr.trim_end().lines().count() == 1, "{}", r.stderr);
+        assert!(!dir.path().join("bad.png").exists());
+    }
 }

@@ -13,7 +13,8 @@ use std::process::ExitCode;
     version,
     about,
     after_help = "Other commands:\n  photon-render compare IMAGE REFERENCE   errors of an image against a reference \
-                  (docs/metrics.md)\n\nExit status: 0 success; 2 bad command line, scene, output path or input \
+                  (docs/metrics.md)\n  photon-render merge PART... -o OUT      add partial renders (--pass-range) into \
+                  one image\n\nExit status: 0 success; 2 bad command line, scene, output path or input \
                   image; 1 any other failure."
 )]
 pub struct Cli {
@@ -25,14 +26,38 @@ pub struct Cli {
     /// Samples per pixel.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     pub spp: Option<u32>,
+    /// Passes of a progressive render (one camera sample per pixel each,
+    /// and one photon pass for sppm): the same as --spp.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..), conflicts_with = "spp")]
+    pub passes: Option<u32>,
+    /// Stop after the pass that ends past this many seconds of rendering.
+    #[arg(long, value_name = "SECONDS")]
+    pub time_limit: Option<f64>,
+    /// Write the image (or the part) every N passes, to watch it converge.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub write_every: Option<u32>,
+    /// Render only the passes A, A+S, ... below B and write their sums, to
+    /// merge with other parts (`photon-render merge`); -o must be one .exr.
+    #[arg(long, value_name = "A..B")]
+    pub pass_range: Option<String>,
+    /// The step S of --pass-range (default 1).
+    #[arg(long, value_name = "S", value_parser = clap::value_parser!(u32).range(1..), requires = "pass_range")]
+    pub pass_stride: Option<u32>,
+    /// Log the error against this image after each written pass, as CSV
+    /// and a log-log plot beside the output (docs/metrics.md).
+    #[arg(long, value_name = "REF")]
+    pub reference: Option<PathBuf>,
+    /// With --reference, also log the mean error of this half-open pixel rectangle.
+    #[arg(long, value_name = "x0,y0,x1,y1", requires = "reference")]
+    pub region: Option<String>,
     /// Image width in pixels.
     #[arg(long, value_name = "W", value_parser = clap::value_parser!(u32).range(1..))]
     pub width: Option<u32>,
     /// Image height in pixels.
     #[arg(long, value_name = "H", value_parser = clap::value_parser!(u32).range(1..))]
     pub height: Option<u32>,
-    /// Integrator: photon or path.
-    #[arg(long, value_name = "NAME", value_parser = ["photon", "path"])]
+    /// Integrator: photon, path or sppm.
+    #[arg(long, value_name = "NAME", value_parser = ["photon", "path", "sppm"])]
     pub integrator: Option<String>,
     /// Seed of every random stream.
     #[arg(long, value_name = "S")]
@@ -97,6 +122,22 @@ pub struct CompareCli {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `photon-render merge`: partial renders (`--pass-range`) added into one
+/// image.
+#[derive(Debug, Parser)]
+#[command(name = "photon-render merge", bin_name = "photon-render merge", version)]
+pub struct MergeCli {
+    /// The parts (.exr files written with --pass-range).
+    #[arg(required = true)]
+    pub parts: Vec<PathBuf>,
+    /// The merged image (.png or .exr).
+    #[arg(short = 'o', long = "output", value_name = "OUT", required = true)]
+    pub output: PathBuf,
+    /// No notes.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Parse the command line as `T`, or say in one line why not: `Err` holds

@@ -31,6 +31,7 @@ pub fn compare(cli: &CompareCli) -> Result<()> {
         if let Some(r) = e.region_mean_error {
             text += &format!("region mean error       {:8.3} %\n", 100.0 * r);
         }
+        text += &format!("max relative difference {:10.3e}\n", e.max_relative_difference);
     }
     // A reader that stops early (`| head -1`) is not an error.
     match std::io::Write::write_all(&mut std::io::stdout().lock(), text.as_bytes()) {

@@ -4,17 +4,21 @@
 //! images, the contact sheets and the JSON report.
 
 use super::args::{Cli, ShownMap};
+use super::convergence::ConvergenceLog;
 use super::counts::{ImageRun, PhotonCounts, image_runs, photon_counts};
 use super::progress::Bars;
 use super::report::{ImageFacts, image_report};
 use photon_render::error::{Error, Result};
 use photon_render::imagefile::{self, check_writable, write_atomically};
+use photon_render::integrator::Stage;
 use photon_render::integrator::{Integrator, Progress};
+use photon_render::metrics;
 use photon_render::raster::Image;
-use photon_render::render::{RenderStats, Rendered, render, show_cache, show_photons};
+use photon_render::render::part::{PartInfo, parse_pass_set, write_part};
+use photon_render::render::{Progressive, RenderStats, Rendered, show_cache, show_photons, tile_count};
 use photon_render::report::Report;
 use photon_render::scene::{self, Overrides, Scene};
-use photon_render::settings::{Gather, IntegratorKind, Settings};
+use photon_render::settings::{Gather, IntegratorKind, PassSet, RadiusSchedule, Settings};
 use photon_render::sheet::{sheet_size, write_sheet};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -26,12 +30,13 @@ use std::time::Instant;
 pub fn run(cli: &Cli) -> Result<()> {
     let start = Instant::now();
     let counts = photon_counts(cli)?;
-    let scene::Loaded { scene, settings } = load(cli, &counts)?;
+    let scene::Loaded { scene, settings, source_hash } = load(cli, &counts)?;
     let load_seconds = start.elapsed().as_secs_f64();
 
     let outputs = if cli.outputs.is_empty() { vec![default_output(&cli.scene)] } else { cli.outputs.clone() };
     let (runs, sheets) = image_runs(&counts, settings.photons.global, settings.photons.caustic, &outputs);
     check_outputs(cli, &scene, &runs, &sheets)?;
+    let plan = Plan::of(cli, &settings, &runs)?;
     let (pool, threads) = thread_pool(cli)?;
 
     let mut report = Report::default();
@@ -51,9 +56,16 @@ pub fn run(cli: &Cli) -> Result<()> {
         let mut run_settings = settings.clone();
         run_settings.photons.global = run.global;
         run_settings.photons.caustic = run.caustic;
+        if settings.integrator == IntegratorKind::Sppm && (counts.global.is_some() || counts.sequence.is_some()) {
+            // --photons counts a pass's photons.
+            run_settings.sppm.photons_per_pass = run.global;
+        }
         let bars = Bars::new(cli.quiet, &label);
-        let (rendered, integrator) = pool.install(|| render_one(cli, &scene, run_settings, &bars))?;
-        write_image(cli, &scene, &rendered, &run.outputs)?;
+        let job = Job { scene: &scene, source_hash, outputs: &run.outputs, plan: &plan };
+        let (rendered, integrator) = pool.install(|| render_one(cli, &job, run_settings, &bars))?;
+        if plan.part.is_none() {
+            write_image(cli, &scene, &rendered, &run.outputs)?;
+        }
         let facts = ImageFacts {
             scene_file: &cli.scene,
             threads,
@@ -82,7 +94,7 @@ fn load(cli: &Cli, counts: &PhotonCounts) -> Result<scene::Loaded> {
     let overrides = Overrides {
         width: cli.width,
         height: cli.height,
-        spp: cli.spp,
+        spp: cli.spp.or(cli.passes),
         integrator: cli.integrator.clone(),
         seed: cli.seed,
         global_photons: counts.global,
@@ -156,12 +168,8 @@ fn check_outputs(cli: &Cli, scene: &Scene, runs: &[ImageRun], sheets: &[PathBuf]
 /// One image: the render, or the picture of the photons or the cache
 /// that `--show-photons` or `--show-cache` asks for (after preparing only
 /// what it shows). Returns it with the integrator that made it.
-fn render_one(
-    cli: &Cli,
-    scene: &Scene,
-    mut settings: Settings,
-    progress: &dyn Progress,
-) -> Result<(Rendered, Integrator)> {
+fn render_one(cli: &Cli, job: &Job, mut settings: Settings, progress: &dyn Progress) -> Result<(Rendered, Integrator)> {
+    let scene = job.scene;
     match cli.show_photons {
         Some(ShownMap::Global) => settings.photons.caustic = 0,
         Some(ShownMap::Caustic) => {
@@ -183,7 +191,9 @@ fn render_one(
     }
     let mut integrator = Integrator::new(scene, settings)?;
     if cli.show_photons.is_none() && !cli.show_cache {
-        let rendered = render(scene, &mut integrator, progress)?;
+        let prepare_seconds = integrator.prepare(scene, progress)?;
+        let mut rendered = render_progressively(job, &integrator, progress)?;
+        rendered.prepare_seconds = prepare_seconds;
         return Ok((rendered, integrator));
     }
     let start = Instant::now();
@@ -208,6 +218,160 @@ fn render_one(
         stats: RenderStats::default(),
         prepare_seconds,
         render_seconds: start.elapsed().as_secs_f64() - prepare_seconds,
+        passes: 0,
     };
     Ok((rendered, integrator))
+}
+
+/// How the passes of each image are run, from the command line.
+struct Plan {
+    /// The passes to render: all of them, or those of --pass-range.
+    passes: Option<PassSet>,
+    /// `Some`: write a part of these passes (--pass-range), not an image.
+    part: Option<PassSet>,
+    /// Stop after the pass that ends past this many seconds.
+    time_limit: Option<f64>,
+    /// Write every this many passes.
+    write_every: Option<u32>,
+    /// The reference image and region of the convergence log.
+    reference: Option<(Image, Option<metrics::Region>)>,
+}
+
+impl Plan {
+    /// The plan the flags ask for, refused in one line when they cannot
+    /// work together.
+    fn of(cli: &Cli, settings: &Settings, runs: &[ImageRun]) -> Result<Plan> {
+        let part = match &cli.pass_range {
+            Some(spec) => {
+                let mut set = parse_pass_set(spec).map_err(|e| Error::Usage(format!("--pass-range: {e}")))?;
+                set.stride = cli.pass_stride.unwrap_or(1);
+                if runs.len() > 1 || runs[0].outputs.len() != 1 || !is_exr(&runs[0].outputs[0]) {
+                    return Err(Error::Usage(
+                        "--pass-range writes one part: give one -o FILE.exr and no photon-count sequence".into(),
+                    ));
+                }
+                if cli.show_photons.is_some() || cli.show_cache {
+                    return Err(Error::Usage(
+                        "--pass-range renders passes: it cannot draw photons or the cache".into(),
+                    ));
+                }
+                if settings.integrator == IntegratorKind::Sppm
+                    && settings.sppm.radius_schedule == RadiusSchedule::PerPixel
+                {
+                    return Err(Error::Usage(
+                        "--pass-range: radius_schedule = \"per-pixel\" couples the passes through per-pixel \
+                         statistics, so they cannot be rendered apart and merged: use radius_schedule = \"global\""
+                            .into(),
+                    ));
+                }
+                Some(set)
+            }
+            None => None,
+        };
+        if let Some(t) = cli.time_limit
+            && !(t.is_finite() && t > 0.0)
+        {
+            return Err(Error::Usage(format!("--time-limit: must be a positive number of seconds, not {t}")));
+        }
+        let reference = match &cli.reference {
+            Some(path) => {
+                let image = imagefile::read(path)?;
+                let region = cli
+                    .region
+                    .as_deref()
+                    .map(metrics::Region::parse)
+                    .transpose()
+                    .map_err(|e| Error::Usage(format!("--region: {e}")))?;
+                Some((image, region))
+            }
+            None => None,
+        };
+        Ok(Plan { passes: part, part, time_limit: cli.time_limit, write_every: cli.write_every, reference })
+    }
+}
+
+fn is_exr(path: &Path) -> bool {
+    path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("exr"))
+}
+
+/// One image to render: the scene, where the image goes, and the plan.
+struct Job<'a> {
+    scene: &'a Scene,
+    source_hash: u64,
+    outputs: &'a [PathBuf],
+    plan: &'a Plan,
+}
+
+/// Render the plan's passes one by one: stop at the time limit, write the
+/// image (or the part) every --write-every passes, log the error against
+/// the reference; a part is written at the end with the passes rendered.
+fn render_progressively(job: &Job, integrator: &Integrator, progress: &dyn Progress) -> Result<Rendered> {
+    let (scene, plan) = (job.scene, job.plan);
+    let settings = integrator.settings();
+    let passes = plan.passes.unwrap_or_else(|| PassSet::first(integrator.passes()));
+    let mut log = match &plan.reference {
+        Some((reference, region)) => {
+            Some(ConvergenceLog::new(&job.outputs[0], settings.integrator.name(), reference, *region)?)
+        }
+        None => None,
+    };
+    let start = Instant::now();
+    let mut run = Progressive::new(scene, integrator)?;
+    progress.begin(Stage::Image, tile_count(scene) * u64::from(passes.len()));
+    let mut last = passes.start;
+    let total = passes.len();
+    for (k, index) in passes.indices().enumerate() {
+        run.pass(index, progress)?;
+        last = index;
+        let done = k as u32 + 1;
+        let out_of_time = plan.time_limit.is_some_and(|t| start.elapsed().as_secs_f64() >= t);
+        let finished = done == total || out_of_time;
+        let due = match plan.write_every {
+            Some(n) => done.is_multiple_of(n),
+            // The log's default points are even on a log axis.
+            None => log.is_some() && done.is_power_of_two(),
+        };
+        if due || finished {
+            let image = run.image()?;
+            if let Some(log) = &mut log {
+                let photons = photons_per_pass(settings) * u64::from(done);
+                log.row(done, photons, start.elapsed().as_secs_f64(), &image)?;
+            }
+            if due && !finished {
+                match plan.part {
+                    Some(set) => {
+                        let set = PassSet { end: last + 1, ..set };
+                        write_part(
+                            &job.outputs[0],
+                            run.film(),
+                            &PartInfo::new(settings, &scene.image, job.source_hash, set),
+                        )?;
+                    }
+                    None => {
+                        for out in job.outputs {
+                            imagefile::write(&image, out, scene.image.exposure)?;
+                        }
+                    }
+                }
+            }
+        }
+        if finished {
+            break;
+        }
+    }
+    progress.end();
+    if let Some(log) = &log {
+        log.finish()?;
+    }
+    if let Some(set) = plan.part {
+        // Stopped early, the part holds the passes up to the last one done.
+        let set = if run.passes() == total { set } else { PassSet { end: last + 1, ..set } };
+        write_part(&job.outputs[0], run.film(), &PartInfo::new(settings, &scene.image, job.source_hash, set))?;
+    }
+    run.finish()
+}
+
+/// Photons one pass emits (progressive photon mapping; 0 otherwise).
+fn photons_per_pass(settings: &Settings) -> u64 {
+    if settings.integrator == IntegratorKind::Sppm { settings.sppm.photons_per_pass } else { 0 }
 }

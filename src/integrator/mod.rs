@@ -13,6 +13,7 @@ pub mod gather;
 pub mod irradiance_cache;
 pub mod path;
 pub mod photon;
+pub mod sppm;
 pub mod volume;
 
 pub use direct::{Prev, ScatterVertex, direct_light, emission_found, emission_weight, light_sample_from};
@@ -65,6 +66,8 @@ pub enum Integrator {
     Path(path::PathTracer),
     /// Two-pass photon mapping.
     Photon(Box<photon::PhotonIntegrator>),
+    /// Progressive photon mapping.
+    Sppm(sppm::SppmIntegrator),
 }
 
 impl Integrator {
@@ -90,6 +93,7 @@ impl Integrator {
                 Ok(Integrator::Path(path::PathTracer { settings }))
             }
             IntegratorKind::Photon => Ok(Integrator::Photon(Box::new(photon::PhotonIntegrator::new(settings)))),
+            IntegratorKind::Sppm => Ok(Integrator::Sppm(sppm::SppmIntegrator::new(scene, settings)?)),
         }
     }
 
@@ -99,30 +103,61 @@ impl Integrator {
         match self {
             Integrator::Path(p) => &p.settings,
             Integrator::Photon(p) => p.settings(),
+            Integrator::Sppm(s) => &s.settings,
         }
     }
 
     /// Everything before the image: the photon pass and what is built on
-    /// it. Returns its seconds.
+    /// it (nothing for the path tracer and progressive photon mapping,
+    /// whose photons are each pass's). Returns its seconds.
     ///
     /// # Errors
     /// A photon map or the irradiance cache cannot be built.
     pub fn prepare(&mut self, scene: &Scene, progress: &dyn Progress) -> Result<f64> {
         let start = std::time::Instant::now();
         match self {
-            Integrator::Path(_) => {}
+            Integrator::Path(_) | Integrator::Sppm(_) => {}
             Integrator::Photon(p) => p.prepare(scene, progress)?,
         }
         Ok(start.elapsed().as_secs_f64())
     }
 
-    /// Passes over the image (each of `spp` samples per pixel).
+    /// Passes over the image a full render makes: `spp`, each one camera
+    /// sample per pixel (and, for progressive photon mapping, one photon
+    /// pass).
     #[must_use]
     pub fn passes(&self) -> u32 {
-        1
+        self.settings().sampling.spp
     }
 
-    /// Radiance along camera ray `ray`, drawing from `sampler`.
+    /// What renders pass `index`: the integrator itself, or, for
+    /// progressive photon mapping, the pass's own photons (traced here).
+    ///
+    /// # Errors
+    /// A pass's photon map cannot be built.
+    pub fn begin_pass(&self, scene: &Scene, index: u32) -> Result<PassIntegrator<'_>> {
+        Ok(match self {
+            Integrator::Path(p) => PassIntegrator::Path(p),
+            Integrator::Photon(p) => PassIntegrator::Photon(p),
+            Integrator::Sppm(s) => PassIntegrator::Sppm(Box::new(s.begin_pass(scene, index)?)),
+        })
+    }
+}
+
+/// What renders one pass's camera samples.
+#[derive(Debug)]
+pub enum PassIntegrator<'a> {
+    /// The path tracer.
+    Path(&'a path::PathTracer),
+    /// The two-pass photon integrator, its maps the same for every pass.
+    Photon(&'a photon::PhotonIntegrator),
+    /// A pass of progressive photon mapping, with its photons.
+    Sppm(Box<sppm::SppmPass>),
+}
+
+impl PassIntegrator<'_> {
+    /// Radiance along camera ray `ray`, drawing from `sampler` (for
+    /// progressive photon mapping, under the global radius schedule).
     pub fn radiance(
         &self,
         scene: &Scene,
@@ -132,8 +167,9 @@ impl Integrator {
         scratch: &mut Scratch,
     ) -> Rgb {
         match self {
-            Integrator::Path(p) => p.radiance(scene, ray, sampler, rays),
-            Integrator::Photon(p) => p.radiance(scene, ray, sampler, rays, &mut scratch.photon),
+            PassIntegrator::Path(p) => p.radiance(scene, ray, sampler, rays),
+            PassIntegrator::Photon(p) => p.radiance(scene, ray, sampler, rays, &mut scratch.photon),
+            PassIntegrator::Sppm(s) => s.radiance(scene, ray, sampler, rays, scratch),
         }
     }
 }

@@ -304,6 +304,32 @@ impl PhotonMap {
         estimate_from(x, n, params, scratch, weigh)
     }
 
+    /// The fixed-radius gather of progressive photon mapping at surface
+    /// point `x` with unit normal `n` (on the side photons must come
+    /// from): the sum of `weigh(photon)` dPhi over the photons within
+    /// `radius` that arrive from that side and lie within the disc's
+    /// thickness, and how many they are (the density is the sum over pi
+    /// radius^2; a box kernel, as the per-pixel statistics assume).
+    pub fn gather_within(
+        &self,
+        x: Vec3,
+        n: Vec3,
+        radius: f32,
+        scratch: &mut Neighbors,
+        mut weigh: impl FnMut(&PhotonData) -> Rgb,
+    ) -> (Rgb, u32) {
+        self.within(x, radius * radius, scratch);
+        let (mut sum, mut count) = (Rgb::ZERO, 0);
+        for nb in scratch.iter() {
+            if nb.data.from_dir().dot(n) <= 0.0 || (nb.pos - x).dot(n).abs() > DISC_THICKNESS * radius {
+                continue;
+            }
+            sum += weigh(&nb.data) * nb.data.flux();
+            count += 1;
+        }
+        (sum, count)
+    }
+
     /// [`Self::estimate`] over the photons that `keep` accepts, which are
     /// a fraction `fraction` of all (in expectation): the k nearest kept
     /// photons, their flux divided by `fraction`.

@@ -16,4 +16,5 @@ pub mod volume;
 pub use class::{SurfaceClass, surface_class};
 pub use map::{EstimateParams, Neighbor, Neighbors, PhotonMap};
 pub use record::{Photon, PhotonData};
-pub use trace::{PhotonMaps, PhotonPassOptions, photon_pass};
+pub use trace::{PhotonMaps, PhotonPassOptions, photon_pass, progressive_pass};
+pub use volume::BeamRadii;

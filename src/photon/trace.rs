@@ -25,6 +25,10 @@
 //!   L S+ V ones in the volume map; the volume caustic pass, aimed at
 //!   specular objects like the caustic pass, keeps only the L S+ V events
 //!   (the first scattering after specular bounces only) and ends there.
+//! - A pass of progressive photon mapping ([`progressive_pass`]) keeps
+//!   one surface map of every landing after at least one scattering
+//!   (global and caustic paths together; direct light is the shadow
+//!   rays'), and volume maps whose photons' spheres share the pass's radius.
 //! - Photon i of map m draws every random number from its own stream
 //!   (seed, m, i), and chunks are concatenated in order: the maps are
 //!   identical at any thread count.
@@ -34,7 +38,7 @@ use super::irradiance::{IrradianceCache, IrradiancePoint};
 use super::map::{EstimateParams, MAX_STORED, PhotonMap};
 use super::projection::{ProjectionMap, Restricts, Target};
 use super::record::{CAUSTIC, IRRADIANCE_POINT, Photon};
-use super::volume::VolumeMap;
+use super::volume::{BeamRadii, VolumeMap};
 use crate::color::Rgb;
 use crate::error::{Error, Result};
 use crate::light::Emission;
@@ -104,6 +108,9 @@ pub struct PhotonMaps {
 enum MapKind {
     Global,
     Caustic,
+    /// Every landing but those straight from the light (progressive
+    /// photon mapping's one surface map: direct light is by shadow rays).
+    Indirect,
     /// Every medium scattering but the first straight from the light and
     /// the L S+ V ones.
     Volume,
@@ -150,7 +157,8 @@ pub fn photon_pass(
     let (photons, _) =
         trace_many(scene, settings, caustic, &aim, MapKind::Caustic, progress).map_err(|m| fail("caustic", m))?;
     let caustic_map = PhotonMap::build(photons, caustic).map_err(|m| fail("caustic", m))?;
-    let (volume_map, volume_caustic) = volume_pass(scene, settings, progress).map_err(|m| fail("volume", m))?;
+    let radii = BeamRadii::Nearest { k: settings.photons.volume_k as usize, max: settings.photons.volume_max_radius };
+    let (volume_map, volume_caustic) = volume_pass(scene, settings, radii, progress).map_err(|m| fail("volume", m))?;
     Ok(PhotonMaps {
         global: global_map,
         caustic: caustic_map,
@@ -161,10 +169,41 @@ pub fn photon_pass(
     })
 }
 
+/// One pass of progressive photon mapping: `photons` emitted for a
+/// surface map of every landing after at least one scattering (global and
+/// caustic paths alike; direct light is the shadow rays'), and, in scenes
+/// with media, the volume maps of `settings`' `[photons]` counts with
+/// every photon's sphere of radius `volume_radius`. The caller gives each
+/// pass its own seed in `settings`.
+///
+/// # Errors
+/// As [`photon_pass`].
+pub fn progressive_pass(
+    scene: &Scene,
+    settings: &Settings,
+    photons: u64,
+    volume_radius: f32,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<PhotonMaps> {
+    let start = std::time::Instant::now();
+    let fail = |key: &str, msg: String| Error::Scene {
+        file: scene.file.clone(),
+        at: None,
+        msg: format!("sppm.{key}: {msg} (lower [sppm] {key} or [render] max_depth)"),
+    };
+    let (stored, _) = trace_many(scene, settings, photons, &Aim::everywhere(scene), MapKind::Indirect, progress)
+        .map_err(|m| fail("photons_per_pass", m))?;
+    let global = PhotonMap::build(stored, photons).map_err(|m| fail("photons_per_pass", m))?;
+    let (volume, volume_caustic) = volume_pass(scene, settings, BeamRadii::Fixed(volume_radius), progress)
+        .map_err(|m| fail("volume_photons_per_pass", m))?;
+    Ok(PhotonMaps { global, volume, volume_caustic, seconds: start.elapsed().as_secs_f64(), ..PhotonMaps::default() })
+}
+
 /// The volume passes (none without media): `[photons] volume` photons
 /// emitted for the volume map, and `volume_caustic` photons aimed at
 /// specular objects (by the caustic pass's projection maps) for the
-/// volume caustic map, each built for the gather's estimate.
+/// volume caustic map, each built for the gather's estimate with beam
+/// radii as `radii` say.
 ///
 /// When every medium fills a closed shape (no `render.medium`), most
 /// photons of a light that floods the scene (the sun) would never reach
@@ -178,13 +217,14 @@ pub fn photon_pass(
 fn volume_pass(
     scene: &Scene,
     settings: &Settings,
+    radii: BeamRadii,
     progress: &(dyn Fn(u64) + Sync),
 ) -> std::result::Result<(VolumeMap, VolumeMap), String> {
     if scene.media.is_empty() {
         return Ok((VolumeMap::default(), VolumeMap::default()));
     }
     let p = &settings.photons;
-    let build = |photons, n| VolumeMap::build(photons, n, p.volume_estimate, p.volume_k as usize, p.volume_max_radius);
+    let build = |photons, n| VolumeMap::build(photons, n, p.volume_estimate, radii);
     let targets = if scene.medium.is_none() { medium_targets(scene) } else { Vec::new() };
     let volume_passes = if targets.is_empty() {
         vec![(MapKind::Volume, Aim::everywhere(scene))]
@@ -303,7 +343,7 @@ fn trace_chunks(
     progress: &(dyn Fn(u64) + Sync),
 ) -> Vec<Stored> {
     let pass = match kind {
-        MapKind::Global => Pass::GlobalPhotons,
+        MapKind::Global | MapKind::Indirect => Pass::GlobalPhotons,
         MapKind::Caustic => Pass::CausticPhotons,
         MapKind::Volume | MapKind::VolumeAfterSurface => Pass::VolumePhotons,
         MapKind::VolumeDirect => Pass::VolumeDirectPhotons,
@@ -413,7 +453,7 @@ impl LightSink for MapSink {
             return;
         }
         let caustic = v.only_specular && v.bounces > 0;
-        if self.kind == MapKind::Caustic && !caustic {
+        if (self.kind == MapKind::Caustic && !caustic) || (self.kind == MapKind::Indirect && v.bounces == 0) {
             return;
         }
         let mut flags = (v.bounces.min(255) as u16) | if caustic { CAUSTIC } else { 0 };
@@ -430,13 +470,13 @@ impl LightSink for MapSink {
         match self.kind {
             MapKind::Caustic | MapKind::VolumeCaustic => s.lobe.is_specular(),
             MapKind::VolumeDirect => false,
-            MapKind::Global | MapKind::Volume | MapKind::VolumeAfterSurface => true,
+            MapKind::Global | MapKind::Indirect | MapKind::Volume | MapKind::VolumeAfterSurface => true,
         }
     }
 
     fn medium_vertex(&mut self, v: &MediumVertex, rng: &mut Rng) -> bool {
         match self.kind {
-            MapKind::Global => true,
+            MapKind::Global | MapKind::Indirect => true,
             MapKind::Caustic => false,
             // Every scattering but a path's first straight from the light
             // and the L S+ V ones (the volume caustic pass's).

@@ -50,6 +50,21 @@ pub struct VolumePhoton {
 
 const _: () = assert!(std::mem::size_of::<VolumePhoton>() == 24);
 
+/// How the beam estimate sizes each photon's sphere.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BeamRadii {
+    /// The distance to the photon's k-th nearest neighbour, at most `max`
+    /// (the photon integrator).
+    Nearest {
+        /// The neighbour whose distance is the radius.
+        k: usize,
+        /// The largest radius.
+        max: f32,
+    },
+    /// One radius for every photon (progressive photon mapping's pass radius).
+    Fixed(f32),
+}
+
 /// A node of the sphere hierarchy: its box, and either its photons
 /// (`count` > 0: photons `first..first + count`) or its children (`count`
 /// = 0: the left child follows it, the right one is node `first`).
@@ -79,8 +94,7 @@ pub struct VolumeMap {
 }
 
 impl VolumeMap {
-    /// The map of `photons` for `estimate`; beam radii from the `k` nearest
-    /// neighbours, at most `max_radius`.
+    /// The map of `photons` for `estimate`, its beam radii as `radii` say.
     ///
     /// # Errors
     /// The kd-tree cannot be built: its message.
@@ -88,8 +102,7 @@ impl VolumeMap {
         photons: Vec<Photon>,
         emitted: u64,
         estimate: VolumeEstimate,
-        k: usize,
-        max_radius: f32,
+        radii: BeamRadii,
     ) -> Result<Self, String> {
         let start = std::time::Instant::now();
         let points = PhotonMap::build(photons, emitted)?;
@@ -97,20 +110,25 @@ impl VolumeMap {
         match estimate {
             VolumeEstimate::March => {}
             VolumeEstimate::Beam => {
-                let mut spheres: Vec<VolumePhoton> = points
-                    .photons()
-                    .par_iter()
-                    .map_init(Neighbors::default, |scratch, p| {
-                        // k + 1: the photon finds itself first.
-                        points.nearest(p.pos(), k + 1, max_radius * max_radius, scratch);
-                        let r2 = if scratch.len() > k {
-                            scratch.iter().map(|nb| nb.d2).fold(0.0, f32::max)
-                        } else {
-                            max_radius * max_radius
-                        };
-                        VolumePhoton { photon: *p, radius: r2.sqrt().clamp(max_radius * 1e-3, max_radius) }
-                    })
-                    .collect();
+                let mut spheres: Vec<VolumePhoton> = match radii {
+                    BeamRadii::Fixed(radius) => {
+                        points.photons().into_iter().map(|photon| VolumePhoton { photon, radius }).collect()
+                    }
+                    BeamRadii::Nearest { k, max } => points
+                        .photons()
+                        .par_iter()
+                        .map_init(Neighbors::default, |scratch, p| {
+                            // k + 1: the photon finds itself first.
+                            points.nearest(p.pos(), k + 1, max * max, scratch);
+                            let r2 = if scratch.len() > k {
+                                scratch.iter().map(|nb| nb.d2).fold(0.0, f32::max)
+                            } else {
+                                max * max
+                            };
+                            VolumePhoton { photon: *p, radius: r2.sqrt().clamp(max * 1e-3, max) }
+                        })
+                        .collect(),
+                };
                 morton_order(&mut spheres, |s| s.photon.pos());
                 map.nodes = Vec::with_capacity(spheres.len() / 2 + 1);
                 if !spheres.is_empty() {
@@ -285,7 +303,7 @@ mod tests {
     fn the_point_estimate_matches_a_point_source_in_an_infinite_medium() {
         let (phi, ss, st) = (4.0f32, 0.6f32, 1.0f32);
         let photons = first_scatterings(600_000, phi, ss, st);
-        let map = VolumeMap::build(photons, 600_000, VolumeEstimate::March, 1, 1.0).unwrap();
+        let map = VolumeMap::build(photons, 600_000, VolumeEstimate::March, BeamRadii::Fixed(1.0)).unwrap();
         let iso = HenyeyGreenstein { g: 0.0 };
         let mut scratch = Neighbors::default();
         let mut rng = Rng::new(32, Pass::Test, 0, 0);
@@ -317,7 +335,8 @@ mod tests {
     fn the_beam_estimate_integrates_the_density_along_the_ray() {
         let (phi, ss, st) = (4.0f32, 0.6f32, 1.0f32);
         let photons = first_scatterings(600_000, phi, ss, st);
-        let map = VolumeMap::build(photons, 600_000, VolumeEstimate::Beam, 50, 0.5).unwrap();
+        let map =
+            VolumeMap::build(photons, 600_000, VolumeEstimate::Beam, BeamRadii::Nearest { k: 50, max: 0.5 }).unwrap();
         assert!(map.bytes() >= 24 * map.len() as u64);
         let iso = HenyeyGreenstein { g: 0.0 };
         let mut values = Vec::new();

@@ -7,16 +7,22 @@
 //! bit-identical at any thread count. Samples that come out NaN or
 //! infinite are dropped (and counted), never written.
 
+pub mod part;
 pub mod show;
 
 pub use show::{show_cache, show_photons};
 
+use crate::color::Rgb;
 use crate::error::Result;
 use crate::film::{Film, FilmTile};
-use crate::integrator::{Integrator, Progress, Quiet, RayCount, Scratch, Stage, camera_sample};
+use crate::integrator::sppm::SppmPass;
+use crate::integrator::{Integrator, PassIntegrator, Progress, Quiet, RayCount, Scratch, Stage, camera_sample};
+use crate::math::Ray;
 use crate::raster::Image;
+use crate::sampler::Sampler;
 use crate::scene::Scene;
-use crate::settings::Settings;
+use crate::settings::{PassSet, RadiusSchedule, Settings};
+use glam::DVec3;
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -52,6 +58,8 @@ pub struct Rendered {
     pub prepare_seconds: f64,
     /// Seconds rendering the passes.
     pub render_seconds: f64,
+    /// Passes rendered (one camera sample per pixel each).
+    pub passes: u32,
 }
 
 /// Number of tiles one pass reports progress in.
@@ -72,22 +80,33 @@ pub fn render(scene: &Scene, integrator: &mut Integrator, progress: &dyn Progres
     Ok(rendered)
 }
 
-/// The passes of an integrator already prepared (or given its maps by
+/// Every pass of an integrator already prepared (or given its maps by
 /// hand, as tests do), resolved.
 ///
 /// # Errors
-/// The film cannot be allocated.
+/// The film cannot be allocated, or a pass's photons cannot be stored.
 pub fn render_prepared(scene: &Scene, integrator: &Integrator, progress: &dyn Progress) -> Result<Rendered> {
-    let start = Instant::now();
-    let mut film = Film::new(scene.image.width, scene.image.height)?;
-    let mut stats = RenderStats::default();
-    for pass in 0..integrator.passes() {
-        progress.begin(Stage::Image, tile_count(scene));
-        stats += render_pass(scene, integrator, pass, &mut film, progress);
-        progress.end();
+    render_passes(scene, integrator, PassSet::first(integrator.passes()), progress)
+}
+
+/// The passes `passes` of an integrator already prepared, resolved (the
+/// film holds their unnormalised sums, for merging with other passes).
+///
+/// # Errors
+/// As [`render_prepared`].
+pub fn render_passes(
+    scene: &Scene,
+    integrator: &Integrator,
+    passes: PassSet,
+    progress: &dyn Progress,
+) -> Result<Rendered> {
+    let mut run = Progressive::new(scene, integrator)?;
+    progress.begin(Stage::Image, tile_count(scene) * u64::from(passes.len()));
+    for index in passes.indices() {
+        run.pass(index, progress)?;
     }
-    let image = film.resolve()?;
-    Ok(Rendered { image, film, stats, prepare_seconds: 0.0, render_seconds: start.elapsed().as_secs_f64() })
+    progress.end();
+    run.finish()
 }
 
 /// Render `scene` as `settings` say, quietly (tests, examples, benches).
@@ -99,46 +118,236 @@ pub fn render_scene(scene: &Scene, settings: &Settings) -> Result<Rendered> {
     render(scene, &mut integrator, &Quiet)
 }
 
-/// One pass: `spp` samples per pixel (sample indices pass * spp ..), added
-/// to `film`, calling `progress.advance(1)` after each tile.
+/// A render in progress, pass by pass: the caller chooses which passes
+/// and when to look at the image (progressive renders write it as they
+/// go, and stop on a time limit).
+#[derive(Debug)]
+pub struct Progressive<'a> {
+    scene: &'a Scene,
+    integrator: &'a Integrator,
+    film: Film,
+    /// Progressive photon mapping's per-pixel statistics, when its radius
+    /// schedule is per pixel.
+    pixels: Option<Vec<PixelStats>>,
+    stats: RenderStats,
+    passes: u32,
+    start: Instant,
+}
+
+/// One pixel's statistics under the per-pixel radius schedule (see
+/// [`crate::integrator::sppm`]).
+#[derive(Debug, Clone, Copy, Default)]
+struct PixelStats {
+    /// Photons counted so far (N).
+    n: f64,
+    /// The radius (0 until the pixel's first visible point sets it).
+    r: f32,
+    /// Flux gathered, rescaled to the current radius (tau).
+    tau: DVec3,
+}
+
+impl<'a> Progressive<'a> {
+    /// No pass yet.
+    ///
+    /// # Errors
+    /// The film cannot be allocated.
+    pub fn new(scene: &'a Scene, integrator: &'a Integrator) -> Result<Self> {
+        let film = Film::new(scene.image.width, scene.image.height)?;
+        let per_pixel =
+            matches!(integrator, Integrator::Sppm(s) if s.settings.sppm.radius_schedule == RadiusSchedule::PerPixel);
+        let pixels = per_pixel.then(|| vec![PixelStats::default(); (scene.image.width * scene.image.height) as usize]);
+        Ok(Progressive {
+            scene,
+            integrator,
+            film,
+            pixels,
+            stats: RenderStats::default(),
+            passes: 0,
+            start: Instant::now(),
+        })
+    }
+
+    /// Render pass `index`: camera sample `index` of every pixel (and its
+    /// photons), calling `progress.advance(1)` after each tile.
+    ///
+    /// # Errors
+    /// A pass's photons cannot be stored.
+    pub fn pass(&mut self, index: u32, progress: &dyn Progress) -> Result<()> {
+        let pass = self.integrator.begin_pass(self.scene, index)?;
+        let stats = match (&pass, &mut self.pixels) {
+            (PassIntegrator::Sppm(sppm), Some(pixels)) => {
+                per_pixel_pass(self.scene, self.integrator, sppm, index, pixels, &mut self.film, progress)
+            }
+            _ => {
+                render_pass(
+                    self.scene,
+                    self.integrator,
+                    index,
+                    &mut self.film,
+                    progress,
+                    &|ray, sampler, rays, scratch, _| (pass.radiance(self.scene, ray, sampler, rays, scratch), None),
+                )
+                .0
+            }
+        };
+        self.stats += stats;
+        self.passes += 1;
+        Ok(())
+    }
+
+    /// Passes rendered.
+    #[must_use]
+    pub fn passes(&self) -> u32 {
+        self.passes
+    }
+
+    /// The film's sums so far.
+    #[must_use]
+    pub fn film(&self) -> &Film {
+        &self.film
+    }
+
+    /// The image so far.
+    ///
+    /// # Errors
+    /// The image cannot be allocated.
+    pub fn image(&self) -> Result<Image> {
+        let mut image = self.film.resolve()?;
+        if let Some(pixels) = &self.pixels {
+            let passes = f64::from(self.passes.max(1));
+            for (p, s) in image.pixels.iter_mut().zip(pixels) {
+                if s.r > 0.0 {
+                    let area = std::f64::consts::PI * f64::from(s.r) * f64::from(s.r);
+                    *p += (s.tau / (passes * area)).as_vec3();
+                }
+            }
+        }
+        Ok(image)
+    }
+
+    /// The finished render.
+    ///
+    /// # Errors
+    /// The image cannot be allocated.
+    pub fn finish(self) -> Result<Rendered> {
+        let image = self.image()?;
+        Ok(Rendered {
+            image,
+            film: self.film,
+            stats: self.stats,
+            prepare_seconds: 0.0,
+            render_seconds: self.start.elapsed().as_secs_f64(),
+            passes: self.passes,
+        })
+    }
+}
+
+/// What a camera sample adds beyond its radiance: under the per-pixel
+/// schedule, the flux and count of the photons around its visible point
+/// and the radius it gathered with.
+type Gathered = Option<(Rgb, u32, f32)>;
+
+/// What a pass's samples gathered, by pixel, in tile order.
+type Gathers = Vec<((u32, u32), Gathered)>;
+
+/// A camera sample's value (and what it gathered) from its ray, sampler,
+/// counters, buffers and pixel.
+type SampleFn<'a> = dyn Fn(Ray, &mut Sampler, &mut RayCount, &mut Scratch, (u32, u32)) -> (Rgb, Gathered) + Sync + 'a;
+
+/// One pass of camera samples (sample index `index` of every pixel) in
+/// parallel tiles, each sample's value from `sample`, added to `film` in
+/// tile order; `progress.advance(1)` after each tile. Returns the
+/// counters and, per pixel in tile order, what the samples gathered.
 fn render_pass(
     scene: &Scene,
     integrator: &Integrator,
-    pass: u32,
+    index: u32,
     film: &mut Film,
     progress: &dyn Progress,
-) -> RenderStats {
+    sample: &SampleFn<'_>,
+) -> (RenderStats, Gathers) {
     let (w, h) = (scene.image.width, scene.image.height);
     let sampling = integrator.settings().sampling;
-    let first = pass * sampling.spp;
     let (tx, ty) = (w.div_ceil(TILE), h.div_ceil(TILE));
-    let tiles: Vec<(FilmTile, RenderStats)> = (0..tx * ty)
+    let tiles: Vec<(FilmTile, RenderStats, Gathers)> = (0..tx * ty)
         .into_par_iter()
         .map(|t| {
             let (x0, y0) = ((t % tx) * TILE, (t / tx) * TILE);
             let mut tile = FilmTile::new(x0, y0, (x0 + TILE).min(w), (y0 + TILE).min(h));
             let mut stats = RenderStats::default();
             let mut scratch = Scratch::default();
+            let mut gathered = Vec::new();
             for (x, y) in tile.pixels() {
-                for s in first..first + sampling.spp {
-                    let (mut sampler, ray) = camera_sample(scene, &sampling, x, y, s);
-                    stats.rays.camera += 1;
-                    let l = integrator.radiance(scene, ray, &mut sampler, &mut stats.rays, &mut scratch);
-                    if l.is_finite() {
-                        tile.add_sample(x, y, l, 1.0);
-                    } else {
-                        stats.dropped_samples += 1;
-                    }
+                let (mut sampler, ray) = camera_sample(scene, &sampling, x, y, index);
+                stats.rays.camera += 1;
+                let (l, g) = sample(ray, &mut sampler, &mut stats.rays, &mut scratch, (x, y));
+                if l.is_finite() {
+                    tile.add_sample(x, y, l, 1.0);
+                } else {
+                    stats.dropped_samples += 1;
+                }
+                if g.is_some() {
+                    gathered.push(((x, y), g));
                 }
             }
             progress.advance(1);
-            (tile, stats)
+            (tile, stats, gathered)
         })
         .collect();
     let mut stats = RenderStats::default();
-    for (tile, s) in &tiles {
-        film.add_tile(tile);
-        stats += *s;
+    let mut gathered = Vec::new();
+    for (tile, s, g) in tiles {
+        film.add_tile(&tile);
+        stats += s;
+        gathered.extend(g);
+    }
+    (stats, gathered)
+}
+
+/// One pass of progressive photon mapping under the per-pixel schedule:
+/// the film takes the light found up to and at the visible points, and
+/// each pixel's statistics the photons around its point.
+fn per_pixel_pass(
+    scene: &Scene,
+    integrator: &Integrator,
+    pass: &SppmPass,
+    index: u32,
+    pixels: &mut [PixelStats],
+    film: &mut Film,
+    progress: &dyn Progress,
+) -> RenderStats {
+    let Integrator::Sppm(sppm) = integrator else { unreachable!("per-pixel statistics belong to sppm") };
+    let alpha = sppm.settings.sppm.alpha;
+    let width = scene.image.width as usize;
+    let radii: &[PixelStats] = pixels;
+    let (stats, gathered) =
+        render_pass(scene, integrator, index, film, progress, &|ray, sampler, rays, scratch, (x, y)| {
+            let v = pass.visible(scene, ray, sampler, rays);
+            let Some(g) = v.point else { return (v.l, None) };
+            let r = match radii[y as usize * width + x as usize].r {
+                0.0 => pass.first_radius(scene, &g),
+                r => r,
+            };
+            let (flux, m) = pass.gather(scene, &g, r, scratch);
+            (v.l, Some((flux, m, r)))
+        });
+    for ((x, y), g) in gathered {
+        let Some((flux, m, r)) = g else { continue };
+        if !flux.is_finite() {
+            continue;
+        }
+        let s = &mut pixels[y as usize * width + x as usize];
+        if s.r == 0.0 {
+            s.r = r;
+        }
+        s.tau += flux.as_dvec3();
+        if m > 0 {
+            let n_new = s.n + alpha * f64::from(m);
+            let shrink2 = n_new / (s.n + f64::from(m));
+            s.r *= shrink2.sqrt() as f32;
+            s.tau *= shrink2;
+            s.n = n_new;
+        }
     }
     stats
 }

@@ -9,7 +9,7 @@
 
 use super::desc::{CameraDesc, LightDesc, MaterialDesc, MediumDesc, RotateDesc, ScaleDesc, SceneDesc, ShapeDesc, V3};
 use super::obj::load_obj;
-use super::settings::{Overrides, apply_overrides, photon_settings, render_settings};
+use super::settings::{Overrides, apply_overrides, photon_settings, render_settings, sppm_settings};
 use super::validate::{Ctx, Key, locate, refine_unknown_key};
 use super::{Scene, Shape};
 use crate::accel::Accel;
@@ -54,7 +54,60 @@ pub fn parse(path: &Path, text: &str, overrides: &Overrides) -> Result<Loaded> {
     })?;
     let overridden = apply_overrides(&mut desc, overrides);
     let ctx = Ctx { file: path, text, doc: DeTable::parse(text).ok(), overridden };
-    build(&ctx, desc, path.parent().unwrap_or(Path::new(".")))
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let files: Vec<_> = referenced_files(&desc).into_iter().map(|f| dir.join(f)).collect();
+    let mut loaded = build(&ctx, desc, dir)?;
+    // Every referenced file was read once already: reading it again
+    // cannot fail but for a race, which the hash then reports as a change.
+    let mut hash = SourceHash::default();
+    hash.add(text.as_bytes());
+    for f in &files {
+        hash.add(&std::fs::read(f).unwrap_or_default());
+    }
+    loaded.source_hash = hash.0;
+    Ok(loaded)
+}
+
+/// The files a scene names (meshes, grids, measured materials), relative
+/// to its folder, in the file's order.
+fn referenced_files(desc: &SceneDesc) -> Vec<&str> {
+    let mut files = Vec::new();
+    for m in desc.media.values() {
+        if let MediumDesc::Grid { file, .. } = m {
+            files.push(file.as_str());
+        }
+    }
+    for m in desc.materials.values() {
+        if let MaterialDesc::Measured { file } = m {
+            files.push(file.as_str());
+        }
+    }
+    for s in &desc.shapes {
+        if let ShapeDesc::Mesh { file, .. } = s {
+            files.push(file.as_str());
+        }
+    }
+    files
+}
+
+/// FNV-1a over the scene's text and files, each ended by its length (so
+/// that bytes cannot move from one file to the next unseen): a stable
+/// 64-bit fingerprint, the same on every machine and build.
+#[derive(Debug)]
+struct SourceHash(u64);
+
+impl Default for SourceHash {
+    fn default() -> Self {
+        SourceHash(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl SourceHash {
+    fn add(&mut self, bytes: &[u8]) {
+        for &b in bytes.iter().chain(&(bytes.len() as u64).to_le_bytes()) {
+            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
 }
 
 /// A scene file's contents: the scene, and the settings of the integrator
@@ -65,6 +118,9 @@ pub struct Loaded {
     pub scene: Scene,
     /// How the file asks for it to be rendered.
     pub settings: Settings,
+    /// A fingerprint of the scene file's text and of every file it names
+    /// (what partial renders must share to be merged).
+    pub source_hash: u64,
 }
 
 fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Loaded> {
@@ -159,9 +215,15 @@ fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Loaded> {
         accel,
     };
     scene.place_media();
-    let settings =
-        Settings { integrator: render.integrator, sampling: render.sampling, max_depth: render.max_depth, photons };
-    Ok(Loaded { scene, settings })
+    let sppm = sppm_settings(ctx, &desc.sppm, scene.bounds)?;
+    let settings = Settings {
+        integrator: render.integrator,
+        sampling: render.sampling,
+        max_depth: render.max_depth,
+        photons,
+        sppm,
+    };
+    Ok(Loaded { scene, settings, source_hash: 0 })
 }
 
 /// Append the `[[lights]]` and the background light (when it is not

@@ -23,6 +23,9 @@ pub struct SceneDesc {
     /// `[photons]`.
     #[serde(default)]
     pub photons: PhotonsDesc,
+    /// `[sppm]`.
+    #[serde(default)]
+    pub sppm: SppmDesc,
     /// `[materials.NAME]`.
     #[serde(default)]
     pub materials: BTreeMap<String, MaterialDesc>,
@@ -203,6 +206,38 @@ impl Default for PhotonsDesc {
             volume_max_radius: None,
             volume_estimate: "beam".into(),
             volume_step: None,
+        }
+    }
+}
+
+/// `[sppm]`: progressive photon mapping's settings.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SppmDesc {
+    /// Photons emitted per pass for the surface map.
+    pub photons_per_pass: u64,
+    /// Photons emitted per pass for each volume map (default: `photons_per_pass`).
+    pub volume_photons_per_pass: Option<u64>,
+    /// The fraction of new photons kept, in (0, 1).
+    pub alpha: f64,
+    /// The first pass's gather radius (default: a few pixel footprints).
+    pub initial_radius: Option<f32>,
+    /// The first pass's volume photon radius (default 1 % of the
+    /// bounding-box diagonal).
+    pub initial_volume_radius: Option<f32>,
+    /// "global" or "per-pixel".
+    pub radius_schedule: String,
+}
+
+impl Default for SppmDesc {
+    fn default() -> Self {
+        SppmDesc {
+            photons_per_pass: 100_000,
+            volume_photons_per_pass: None,
+            alpha: 2.0 / 3.0,
+            initial_radius: None,
+            initial_volume_radius: None,
+            radius_schedule: "global".into(),
         }
     }
 }

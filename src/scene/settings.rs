@@ -3,14 +3,15 @@
 //! [`crate::settings::Settings`] its integrator takes, with the command line's overrides
 //! applied first (an error about an overridden value names the flag).
 
-use super::desc::{MaxDepthDesc, PhotonsDesc, RenderDesc, SceneDesc};
+use super::desc::{MaxDepthDesc, PhotonsDesc, RenderDesc, SceneDesc, SppmDesc};
 use super::validate::{Ctx, Key};
 use crate::error::Result;
 use crate::math::Vec3;
 use crate::pixel_filter::PixelFilter;
 use crate::sampler::SamplerKind;
 use crate::settings::{
-    Filter, Gather, ImageSettings, IntegratorKind, PhotonSettings, Sampling, UNLIMITED_DEPTH, VolumeEstimate,
+    Filter, Gather, ImageSettings, IntegratorKind, PhotonSettings, RadiusSchedule, Sampling, SppmSettings,
+    UNLIMITED_DEPTH, VolumeEstimate,
 };
 use std::collections::BTreeSet;
 
@@ -112,8 +113,8 @@ pub(super) fn render_settings(ctx: &Ctx, r: &RenderDesc) -> Result<RenderParts> 
     let integrator = ctx.one_of(
         &at("integrator"),
         &r.integrator,
-        &[("photon", IntegratorKind::Photon), ("path", IntegratorKind::Path)],
-        &["sppm", "bdpt", "radiosity"],
+        &[("photon", IntegratorKind::Photon), ("path", IntegratorKind::Path), ("sppm", IntegratorKind::Sppm)],
+        &["bdpt", "radiosity"],
     )?;
     if r.width == 0 {
         return Err(ctx.err(&at("width"), "must be at least 1"));
@@ -236,5 +237,38 @@ pub(super) fn photon_settings(
         volume_max_radius,
         volume_estimate,
         volume_step,
+    })
+}
+
+/// `[sppm]`; `bounds` give the default volume radius.
+pub(super) fn sppm_settings(ctx: &Ctx, s: &SppmDesc, bounds: (Vec3, Vec3)) -> Result<SppmSettings> {
+    let at = |key| [Key::Name("sppm"), Key::Name(key)];
+    let volume_photons_per_pass = s.volume_photons_per_pass.unwrap_or(s.photons_per_pass);
+    for (key, n) in [("photons_per_pass", s.photons_per_pass), ("volume_photons_per_pass", volume_photons_per_pass)] {
+        if n > MAX_PHOTONS {
+            return Err(ctx.err(&at(key), format!("{n} photons is more than the {MAX_PHOTONS} a pass may emit")));
+        }
+    }
+    if !(s.alpha > 0.0 && s.alpha < 1.0) {
+        return Err(ctx.err(&at("alpha"), format!("must lie strictly between 0 and 1, not {}", s.alpha)));
+    }
+    let initial_radius = s.initial_radius.map(|r| ctx.positive(&at("initial_radius"), r)).transpose()?;
+    let initial_volume_radius = match s.initial_volume_radius {
+        Some(r) => ctx.positive(&at("initial_volume_radius"), r)?,
+        None => 0.01 * (bounds.1 - bounds.0).length(),
+    };
+    let radius_schedule = ctx.one_of(
+        &at("radius_schedule"),
+        &s.radius_schedule,
+        &[("global", RadiusSchedule::Global), ("per-pixel", RadiusSchedule::PerPixel)],
+        &[],
+    )?;
+    Ok(SppmSettings {
+        photons_per_pass: s.photons_per_pass,
+        volume_photons_per_pass,
+        alpha: s.alpha,
+        initial_radius,
+        initial_volume_radius,
+        radius_schedule,
     })
 }

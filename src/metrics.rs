@@ -82,7 +82,8 @@ pub struct Errors {
     /// The region's mean(Y) / mean(Y_ref) - 1, when a region was given.
     pub region_mean_error: Option<f64>,
     /// The largest |a - b| / max(|a|, |b|) over every pixel's channels (0
-    /// where both are 0): whether two renders are the same numbers.
+    /// where both are equal, infinite where one is NaN or infinite and the
+    /// other differs): whether two renders are the same numbers.
     pub max_relative_difference: f64,
 }
 
@@ -181,7 +182,14 @@ fn max_relative_difference(a: &Image, b: &Image) -> f64 {
         .flat_map(|(p, q)| (0..3).map(move |c| (f64::from(p[c]), f64::from(q[c]))))
         .map(|(x, y)| {
             let scale = x.abs().max(y.abs());
-            if scale == 0.0 { 0.0 } else { (x - y).abs() / scale }
+            if x == y {
+                0.0
+            } else if !(x.is_finite() && y.is_finite()) {
+                // NaN or an infinity where the other differs: not the same numbers.
+                f64::INFINITY
+            } else {
+                (x - y).abs() / scale
+            }
         })
         .fold(0.0, f64::max)
 }
@@ -212,6 +220,17 @@ mod tests {
             }
         }
         film
+    }
+
+    #[test]
+    fn the_max_relative_difference_sees_every_channel_and_non_finite_values() {
+        let a = film(4, 4, |x, y| (x + y) as f32);
+        assert_eq!(max_relative_difference(&a, &a), 0.0);
+        let mut b = a.clone();
+        b.pixels[5].z *= 1.5;
+        assert!((max_relative_difference(&a, &b) - 1.0 / 3.0).abs() < 1e-6);
+        b.pixels[6].x = f32::NAN;
+        assert_eq!(max_relative_difference(&a, &b), f64::INFINITY);
     }
 
     #[test]

@@ -40,6 +40,13 @@ pub fn log_log_slope(points: &[(f64, f64)]) -> Option<f64> {
     Some(logs.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>() / sxx)
 }
 
+/// A tick label: log-scale ticks sit at one significant digit (1, 2, ...
+/// 9 times a power of ten), so that many decimals and no more.
+fn tick(v: &f64) -> String {
+    let decimals = if *v > 0.0 { (-v.log10().floor()).max(0.0) as usize } else { 0 };
+    format!("{v:.decimals$}")
+}
+
 /// Register the embedded font with plotters once; false if it failed.
 fn font_ready() -> bool {
     static READY: OnceLock<bool> = OnceLock::new();
@@ -89,6 +96,8 @@ pub fn write_log_log(path: &Path, title: &str, x_label: &str, y_label: &str, ser
             .x_desc(x_label)
             .y_desc(y_label)
             .label_style(("sans-serif", 13))
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
             .draw()
             .map_err(|e| draw(e.to_string()))?;
         let colours = [RGBColor(200, 40, 40), RGBColor(30, 90, 200), RGBColor(20, 140, 60), RGBColor(150, 60, 170)];
@@ -132,6 +141,14 @@ mod tests {
         assert!((log_log_slope(&points).unwrap() + 2.0 / 3.0).abs() < 1e-12);
         assert_eq!(log_log_slope(&[(1.0, 2.0)]), None);
         assert_eq!(log_log_slope(&[(1.0, 2.0), (1.0, 3.0)]), None);
+    }
+
+    #[test]
+    fn ticks_have_one_significant_digit() {
+        assert_eq!(tick(&0.6000000000000001), "0.6");
+        assert_eq!(tick(&0.05), "0.05");
+        assert_eq!(tick(&20.0), "20");
+        assert_eq!(tick(&1.0), "1");
     }
 
     #[test]

@@ -455,6 +455,8 @@ fn bad_sppm_settings_and_pass_ranges_are_refused() {
     rejects(&format!("{sppm}[sppm]\nradius_schedule = \"local\"\n"), &[], &[], &["bad.toml:21:", "local"]);
     rejects(GOOD, &[], &["--pass-range", "4..2"], &["--pass-range", "holds no pass"]);
     rejects(GOOD, &[], &["--pass-range", "0..2"], &["--pass-range", ".exr"]);
+    rejects(GOOD, &[], &["--pass-range", "0..4:2", "--pass-stride", "2"], &["stride", "give one"]);
+    rejects(&sppm, &[], &["--caustic-photons", "1000"], &["--caustic-photons", "--photons"]);
     let per_pixel = format!("{sppm}[sppm]\nradius_schedule = \"per-pixel\"\n");
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("pp.toml"), per_pixel).unwrap();
@@ -498,5 +500,55 @@ fn parts_merge_on_the_command_line_and_bad_merges_are_refused() {
         assert_eq!(r.code, 2, "{expect}: {}", r.stderr);
         assert!(r.stderr.contains(expect) && r.stderr.trim_end().lines().count() == 1, "{}", r.stderr);
         assert!(!dir.path().join("bad.png").exists());
+    }
+}
+
+#[test]
+fn a_progressive_render_logs_its_convergence_and_stops_at_its_time_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("s.toml"), replace("integrator = \"path\"", "integrator = \"sppm\"")).unwrap();
+    let ok = |args: &[&str]| {
+        let r = run(dir.path(), args);
+        assert_eq!(r.code, 0, "{args:?}: {}", r.stderr);
+    };
+    ok(&["s.toml", "--passes", "32", "-o", "ref.exr", "--quiet"]);
+    ok(&[
+        "s.toml",
+        "--passes",
+        "6",
+        "--write-every",
+        "2",
+        "--reference",
+        "ref.exr",
+        "--region",
+        "0,0,4,4",
+        "-o",
+        "r.exr",
+        "--quiet",
+    ]);
+    let csv = std::fs::read_to_string(dir.path().join("r-convergence.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().collect();
+    assert_eq!(rows[0], "passes,photons,seconds,relative_mse,mean_block_error,region_mean_error");
+    let passes: Vec<&str> = rows[1..].iter().map(|r| r.split(',').next().unwrap()).collect();
+    assert_eq!(passes, ["2", "4", "6"]);
+    assert!(rows[1..].iter().all(|r| r.split(',').count() == 6 && !r.ends_with(',')), "{csv}");
+    assert!(photon_render::imagefile::read(&dir.path().join("r-convergence.png")).is_ok());
+    // A time limit stops after the pass that crosses it: one pass here.
+    ok(&["s.toml", "--passes", "1000000", "--time-limit", "0.001", "--report", "t.json", "-o", "t.exr", "--quiet"]);
+    let report = std::fs::read_to_string(dir.path().join("t.json")).unwrap();
+    assert!(report.contains("\"passes\": 1,"), "{report}");
+    rejects(GOOD, &[], &["--time-limit", "0"], &["--time-limit", "positive"]);
+    // A reference of another size, or a region outside it, is refused before any pass.
+    ok(&["s.toml", "--width", "4", "--height", "4", "-o", "small.exr", "--quiet"]);
+    for (args, expect) in [
+        (vec!["--reference", "small.exr"], "a 4 x 4 reference for a 8 x 8 render"),
+        (vec!["--reference", "ref.exr", "--region", "0,0,9,9"], "outside"),
+    ] {
+        let mut all = vec!["s.toml", "-o", "late.exr", "--quiet"];
+        all.extend(args);
+        let r = run(dir.path(), &all);
+        assert_eq!(r.code, 2, "{}", r.stderr);
+        assert!(r.stderr.contains(expect) && r.stderr.trim_end().lines().count() == 1, "{}", r.stderr);
+        assert!(!dir.path().join("late.exr").exists());
     }
 }

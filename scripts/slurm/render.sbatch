@@ -61,5 +61,5 @@ count=$(((PASSES - id + tasks - 1) / tasks))
 echo "render.sbatch: task $id of $tasks on $(hostname): $count of $PASSES passes" \
     "($id to $((id + (count - 1) * tasks)) in steps of $tasks) -> $part"
 start=$SECONDS
-"$render" "$SCENE" --pass-range "$id..$PASSES" --pass-stride "$tasks" -o "$part" --quiet "${flags[@]}"
+"$render" "$SCENE" --pass-range "$id..$PASSES" --pass-stride "$tasks" -o "$part" --quiet ${flags[@]+"${flags[@]}"}
 echo "render.sbatch: task $id done in $((SECONDS - start)) s"

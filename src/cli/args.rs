@@ -140,6 +140,16 @@ pub struct MergeCli {
     pub quiet: bool,
 }
 
+/// The rectangle of a `--region x0,y0,x1,y1` flag, if given.
+///
+/// # Errors
+/// The flag is not four pixel coordinates.
+pub fn region(spec: Option<&str>) -> photon_render::error::Result<Option<metrics::Region>> {
+    spec.map(metrics::Region::parse)
+        .transpose()
+        .map_err(|e| photon_render::error::Error::Usage(format!("--region: {e}")))
+}
+
 /// Parse the command line as `T`, or say in one line why not: `Err` holds
 /// the exit code (0 after --help or --version, 2 for a bad command line).
 pub fn parse_args<T: Parser>(args: &[std::ffi::OsString]) -> std::result::Result<T, ExitCode> {

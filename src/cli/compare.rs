@@ -8,12 +8,7 @@ use photon_render::metrics;
 
 /// `photon-render compare`.
 pub fn compare(cli: &CompareCli) -> Result<()> {
-    let region = cli
-        .region
-        .as_deref()
-        .map(metrics::Region::parse)
-        .transpose()
-        .map_err(|e| Error::Usage(format!("--region: {e}")))?;
+    let region = super::args::region(cli.region.as_deref())?;
     if cli.light_threshold.is_nan() || cli.light_threshold <= 0.0 {
         return Err(Error::Usage(format!("--light-threshold: must be positive, not {}", cli.light_threshold)));
     }

@@ -76,7 +76,12 @@ impl<'a> ConvergenceLog<'a> {
             );
         }
         write_atomically(&self.csv, text.as_bytes())?;
-        let points = self.rows.iter().map(|r| (r.seconds, r.relative_mse)).collect();
+        let points: Vec<(f64, f64)> = self.rows.iter().map(|r| (r.seconds, r.relative_mse)).collect();
+        // An error of exactly 0 (the reference is the render itself) has no
+        // place on a log axis: the plot waits for a row that does.
+        if points.iter().all(|p| p.1 <= 0.0) {
+            return Ok(());
+        }
         let series = Series { label: self.label.clone(), points };
         write_log_log(&self.png, "error against the reference", "seconds", "relative MSE", &[series])
     }

@@ -18,7 +18,7 @@ use photon_render::render::part::{PartInfo, parse_pass_set, write_part};
 use photon_render::render::{Progressive, RenderStats, Rendered, show_cache, show_photons, tile_count};
 use photon_render::report::Report;
 use photon_render::scene::{self, Overrides, Scene};
-use photon_render::settings::{Gather, IntegratorKind, PassSet, RadiusSchedule, Settings};
+use photon_render::settings::{Gather, ImageSettings, IntegratorKind, PassSet, RadiusSchedule, Settings};
 use photon_render::sheet::{sheet_size, write_sheet};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -36,7 +36,14 @@ pub fn run(cli: &Cli) -> Result<()> {
     let outputs = if cli.outputs.is_empty() { vec![default_output(&cli.scene)] } else { cli.outputs.clone() };
     let (runs, sheets) = image_runs(&counts, settings.photons.global, settings.photons.caustic, &outputs);
     check_outputs(cli, &scene, &runs, &sheets)?;
-    let plan = Plan::of(cli, &settings, &runs)?;
+    let plan = Plan::of(cli, &settings, &scene.image, &runs)?;
+    let caustic_only =
+        (counts.caustic.is_some() && counts.global.is_none()) || counts.sequence.as_ref().is_some_and(|s| !s.1);
+    if settings.integrator == IntegratorKind::Sppm && caustic_only {
+        return Err(Error::Usage(
+            "--caustic-photons: sppm traces one photon map per pass; set its photons with --photons".into(),
+        ));
+    }
     let (pool, threads) = thread_pool(cli)?;
 
     let mut report = Report::default();
@@ -56,7 +63,9 @@ pub fn run(cli: &Cli) -> Result<()> {
         let mut run_settings = settings.clone();
         run_settings.photons.global = run.global;
         run_settings.photons.caustic = run.caustic;
-        if settings.integrator == IntegratorKind::Sppm && (counts.global.is_some() || counts.sequence.is_some()) {
+        if settings.integrator == IntegratorKind::Sppm
+            && (counts.global.is_some() || counts.sequence.as_ref().is_some_and(|s| s.1))
+        {
             // --photons counts a pass's photons.
             run_settings.sppm.photons_per_pass = run.global;
         }
@@ -240,11 +249,19 @@ struct Plan {
 impl Plan {
     /// The plan the flags ask for, refused in one line when they cannot
     /// work together.
-    fn of(cli: &Cli, settings: &Settings, runs: &[ImageRun]) -> Result<Plan> {
+    fn of(cli: &Cli, settings: &Settings, image_size: &ImageSettings, runs: &[ImageRun]) -> Result<Plan> {
         let part = match &cli.pass_range {
             Some(spec) => {
                 let mut set = parse_pass_set(spec).map_err(|e| Error::Usage(format!("--pass-range: {e}")))?;
-                set.stride = cli.pass_stride.unwrap_or(1);
+                match cli.pass_stride {
+                    Some(_) if spec.contains(':') => {
+                        return Err(Error::Usage(
+                            "--pass-range A..B:S and --pass-stride both give a stride: give one".into(),
+                        ));
+                    }
+                    Some(s) => set.stride = s,
+                    None => {}
+                }
                 if runs.len() > 1 || runs[0].outputs.len() != 1 || !is_exr(&runs[0].outputs[0]) {
                     return Err(Error::Usage(
                         "--pass-range writes one part: give one -o FILE.exr and no photon-count sequence".into(),
@@ -276,12 +293,18 @@ impl Plan {
         let reference = match &cli.reference {
             Some(path) => {
                 let image = imagefile::read(path)?;
-                let region = cli
-                    .region
-                    .as_deref()
-                    .map(metrics::Region::parse)
-                    .transpose()
-                    .map_err(|e| Error::Usage(format!("--region: {e}")))?;
+                if (image.width, image.height) != (image_size.width, image_size.height) {
+                    return Err(Error::Input {
+                        path: path.clone(),
+                        msg: format!(
+                            "a {} x {} reference for a {} x {} render",
+                            image.width, image.height, image_size.width, image_size.height
+                        ),
+                    });
+                }
+                let region = super::args::region(cli.region.as_deref())?;
+                // The metrics refuse a region outside the image: ask them now, not after a pass.
+                metrics::compare(&image, &image, region, metrics::LIGHT_THRESHOLD)?;
                 Some((image, region))
             }
             None => None,
@@ -331,26 +354,25 @@ fn render_progressively(job: &Job, integrator: &Integrator, progress: &dyn Progr
             // The log's default points are even on a log axis.
             None => log.is_some() && done.is_power_of_two(),
         };
-        if due || finished {
-            let image = run.image()?;
-            if let Some(log) = &mut log {
-                let photons = photons_per_pass(settings) * u64::from(done);
-                log.row(done, photons, start.elapsed().as_secs_f64(), &image)?;
-            }
-            if due && !finished {
-                match plan.part {
-                    Some(set) => {
-                        let set = PassSet { end: last + 1, ..set };
-                        write_part(
-                            &job.outputs[0],
-                            run.film(),
-                            &PartInfo::new(settings, &scene.image, job.source_hash, set),
-                        )?;
-                    }
-                    None => {
-                        for out in job.outputs {
-                            imagefile::write(&image, out, scene.image.exposure)?;
-                        }
+        // Outputs along the way; the last pass's are written after the loop
+        // (the part below, the image by the caller).
+        let write_now = due && !finished;
+        if let Some(log) = &mut log
+            && (due || finished)
+        {
+            let photons = photons_per_pass(settings) * u64::from(done);
+            log.row(done, photons, start.elapsed().as_secs_f64(), &run.image()?)?;
+        }
+        if write_now {
+            match plan.part {
+                Some(set) => {
+                    let info = PartInfo::new(settings, &scene.image, job.source_hash, PassSet { end: last + 1, ..set });
+                    write_part(&job.outputs[0], run.film(), &info)?;
+                }
+                None => {
+                    let image = run.image()?;
+                    for out in job.outputs {
+                        imagefile::write(&image, out, scene.image.exposure)?;
                     }
                 }
             }

@@ -30,11 +30,16 @@
 //!   cannot be split.
 //!
 //! In media, the pass traces its own volume maps, their photons' spheres
-//! all of one radius: r_v^3 shrinks by the surfaces' ratio r_i^2 / r_1^2
-//! (a volume kernel's variance grows as 1 / r^3 where a surface kernel's
-//! grows as 1 / r^2), under both schedules (the beam's radius belongs to a
-//! photon, not to a pixel). Single scattering is by shadow rays, as in the
-//! two-pass integrator ([`super::volume`]).
+//! all of one radius r_v, gathered by the beam estimate. Knaus and
+//! Zwicker's schedule keeps each pass's variance growing as (i + 1) / (i +
+//! alpha) from the last, so a kernel's radius shrinks as the power of its
+//! dimension demands: a point estimate in a volume would take r_v^3 by the
+//! ratio r_i^2 / r_1^2, but the beam estimate's kernel is the disc across
+//! the ray (each sphere is counted once along the ray, its variance grows
+//! as 1 / r_v^2), so r_v^2 shrinks by that ratio, as the surfaces' r^2
+//! does. The same sequence holds under both schedules (the beam's radius
+//! belongs to a photon, not to a pixel). Single scattering is by shadow
+//! rays, as in the two-pass integrator ([`super::volume`]).
 //!
 //! Every random number of pass i comes from streams keyed by (seed, i):
 //! its photons from the pass's own seed ([`pass_seed`]), its camera
@@ -96,7 +101,8 @@ impl SppmIntegrator {
     pub fn begin_pass(&self, scene: &Scene, index: u32) -> Result<SppmPass> {
         let s = &self.settings.sppm;
         let ratio2 = radius_ratio_squared(index, s.alpha);
-        let volume_radius = s.initial_volume_radius * (ratio2.cbrt() as f32);
+        // The beam's kernel is 2D: r_v^2 follows the surfaces' ratio.
+        let volume_radius = s.initial_volume_radius * (ratio2.sqrt() as f32);
         let mut settings = self.settings.clone();
         settings.sampling.seed = pass_seed(self.settings.sampling.seed, index);
         let p = &mut settings.photons;

@@ -139,11 +139,7 @@ pub fn photon_pass(
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<PhotonMaps> {
     let start = std::time::Instant::now();
-    let fail = |map: &str, msg: String| Error::Scene {
-        file: scene.file.clone(),
-        at: None,
-        msg: format!("photons.{map}: {msg} (lower [photons] {map} or [render] max_depth)"),
-    };
+    let fail = |map: &str, msg: String| too_many_stored(scene, "photons", map, &msg);
     let (photons, points) = trace_many(scene, settings, global, &Aim::everywhere(scene), MapKind::Global, progress)
         .map_err(|m| fail("global", m))?;
     let global_map = PhotonMap::build(photons, global).map_err(|m| fail("global", m))?;
@@ -169,6 +165,16 @@ pub fn photon_pass(
     })
 }
 
+/// The error of a map that cannot be built, naming the scene and the key
+/// `table.key` that sets its photon count.
+fn too_many_stored(scene: &Scene, table: &str, key: &str, msg: &str) -> Error {
+    Error::Scene {
+        file: scene.file.clone(),
+        at: None,
+        msg: format!("{table}.{key}: {msg} (lower [{table}] {key} or [render] max_depth)"),
+    }
+}
+
 /// One pass of progressive photon mapping: `photons` emitted for a
 /// surface map of every landing after at least one scattering (global and
 /// caustic paths alike; direct light is the shadow rays'), and, in scenes
@@ -186,11 +192,7 @@ pub fn progressive_pass(
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<PhotonMaps> {
     let start = std::time::Instant::now();
-    let fail = |key: &str, msg: String| Error::Scene {
-        file: scene.file.clone(),
-        at: None,
-        msg: format!("sppm.{key}: {msg} (lower [sppm] {key} or [render] max_depth)"),
-    };
+    let fail = |key: &str, msg: String| too_many_stored(scene, "sppm", key, &msg);
     let (stored, _) = trace_many(scene, settings, photons, &Aim::everywhere(scene), MapKind::Indirect, progress)
         .map_err(|m| fail("photons_per_pass", m))?;
     let global = PhotonMap::build(stored, photons).map_err(|m| fail("photons_per_pass", m))?;

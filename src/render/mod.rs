@@ -150,12 +150,22 @@ impl<'a> Progressive<'a> {
     /// No pass yet.
     ///
     /// # Errors
-    /// The film cannot be allocated.
+    /// The film (or the per-pixel statistics) cannot be allocated.
     pub fn new(scene: &'a Scene, integrator: &'a Integrator) -> Result<Self> {
         let film = Film::new(scene.image.width, scene.image.height)?;
         let per_pixel =
             matches!(integrator, Integrator::Sppm(s) if s.settings.sppm.radius_schedule == RadiusSchedule::PerPixel);
-        let pixels = per_pixel.then(|| vec![PixelStats::default(); (scene.image.width * scene.image.height) as usize]);
+        let pixels = if per_pixel {
+            let n = scene.image.width as usize * scene.image.height as usize;
+            let mut stats = Vec::new();
+            stats
+                .try_reserve_exact(n)
+                .map_err(|_| crate::error::Error::OutOfMemory(format!("per-pixel statistics of {n} pixels")))?;
+            stats.resize(n, PixelStats::default());
+            Some(stats)
+        } else {
+            None
+        };
         Ok(Progressive {
             scene,
             integrator,
@@ -316,8 +326,7 @@ fn per_pixel_pass(
     film: &mut Film,
     progress: &dyn Progress,
 ) -> RenderStats {
-    let Integrator::Sppm(sppm) = integrator else { unreachable!("per-pixel statistics belong to sppm") };
-    let alpha = sppm.settings.sppm.alpha;
+    let alpha = integrator.settings().sppm.alpha;
     let width = scene.image.width as usize;
     let radii: &[PixelStats] = pixels;
     let (stats, gathered) =

@@ -18,6 +18,10 @@ use std::path::{Path, PathBuf};
 /// The header's format tag, changed whenever the metadata's meaning does.
 pub const FORMAT: &str = "photon-render part 1";
 
+/// Most passes a part may hold: a render's most samples per pixel (so a
+/// damaged header cannot ask the overlap check for billions of indices).
+pub const MAX_PASSES: u32 = crate::scene::MAX_SPP;
+
 /// What a part says about itself.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PartInfo {
@@ -107,7 +111,10 @@ impl PartInfo {
                 Err(_) => None,
             },
             seed: get("seed")?.parse().map_err(|_| bad("seed", get("seed").unwrap_or_default()))?,
-            passes: parse_pass_set(passes).map_err(|_| bad("passes", passes))?,
+            passes: parse_pass_set(passes)
+                .ok()
+                .filter(|set| set.len() <= MAX_PASSES)
+                .ok_or_else(|| bad("passes", passes))?,
             photons: get("photons")?.parse().map_err(|_| bad("photons", get("photons").unwrap_or_default()))?,
             exposure: get("exposure")?.parse().map_err(|_| bad("exposure", get("exposure").unwrap_or_default()))?,
         })

@@ -22,7 +22,7 @@ mod validate;
 
 pub use build::{Loaded, load, parse};
 pub use obj::obj_from_bytes;
-pub use settings::{MAX_PHOTONS, Overrides};
+pub use settings::{MAX_PHOTONS, MAX_SPP, Overrides};
 
 use crate::accel::Accel;
 use crate::camera::Camera;

@@ -81,6 +81,73 @@ fn a_sphere_lit_from_its_centre_has_radiance_one_under_both_schedules() {
     }
 }
 
+/// The global schedule's variance, pass by pass, against its exact
+/// prediction. Inside the sphere lit from its centre, direct light is the
+/// same at every visible point (a point light at the centre of curvature)
+/// and the photon density is uniform, so a pixel's only noise is the count
+/// of photons in its disc: pass i's estimate has variance proportional to
+/// 1 / (pi r_i^2), and the mean of N independent passes
+/// Var_N / Var_1 = (1 / N^2) sum_(i < N) r_1^2 / r_i^2 exactly, whatever
+/// the constant. The variance of each pixel is taken over 32 independent
+/// renders and averaged over the pixels; its standard error comes from a
+/// bootstrap over the renders (200 resamples), and the tolerance is 5 of
+/// them. At N = 64 the same data must also tell the schedule from a fixed
+/// radius, whose ratio would be 1 / N: the test can fail.
+#[test]
+fn the_per_pixel_variance_follows_the_global_schedule() {
+    let runs = 32usize;
+    let checkpoints = [1u32, 4, 16, 64];
+    // values[k][run][pixel] at checkpoint k.
+    let mut values: Vec<Vec<Vec<f64>>> = vec![Vec::new(); checkpoints.len()];
+    let mut alpha = 0.0;
+    for seed in 0..runs {
+        let loaded = lit_sphere("global", 1000 + seed as u64);
+        alpha = loaded.settings.sppm.alpha;
+        let integrator = Integrator::new(&loaded.scene, loaded.settings.clone()).unwrap();
+        let mut run = Progressive::new(&loaded.scene, &integrator).unwrap();
+        for pass in 0..64 {
+            run.pass(pass, &Quiet).unwrap();
+            if let Some(k) = checkpoints.iter().position(|&c| c == pass + 1) {
+                values[k].push(run.image().unwrap().pixels.iter().map(|p| f64::from(p.y)).collect());
+            }
+        }
+    }
+    let mean_variance = |k: usize, pick: &[usize]| -> f64 {
+        let px = values[k][0].len();
+        (0..px)
+            .map(|i| {
+                let v: Vec<f64> = pick.iter().map(|&r| values[k][r][i]).collect();
+                mean_std(&v).1.powi(2)
+            })
+            .sum::<f64>()
+            / px as f64
+    };
+    let all: Vec<usize> = (0..runs).collect();
+    let mut rng = photon_render::sampling::Rng::new(5, photon_render::sampling::Pass::Test, 0, 0);
+    let resamples: Vec<Vec<usize>> =
+        (0..200).map(|_| (0..runs).map(|_| rng.below(runs as u32) as usize).collect()).collect();
+    for k in 1..checkpoints.len() {
+        let n = checkpoints[k];
+        let predicted = (0..n).map(|i| 1.0 / photon_render::settings::radius_ratio_squared(i, alpha)).sum::<f64>()
+            / f64::from(n * n);
+        let measured = mean_variance(k, &all) / mean_variance(0, &all);
+        let boot: Vec<f64> = resamples.iter().map(|r| mean_variance(k, r) / mean_variance(0, r)).collect();
+        let se = mean_std(&boot).1;
+        assert!(
+            (measured - predicted).abs() < 5.0 * se,
+            "N = {n}: variance ratio {measured:.4} +- {se:.4}, predicted {predicted:.4}"
+        );
+        eprintln!("N = {n}: variance ratio {measured:.4} +- {se:.4}, predicted {predicted:.4}");
+        if k == checkpoints.len() - 1 {
+            let fixed = 1.0 / f64::from(n);
+            assert!(
+                (predicted - fixed).abs() > 5.0 * se,
+                "N = {n}: cannot tell {predicted:.4} from {fixed:.4} (se {se:.4})"
+            );
+        }
+    }
+}
+
 /// A small render of cornell-caustics by `integrator`.
 fn small_caustics(integrator: &str, seed: u64) -> Loaded {
     let o = Overrides {

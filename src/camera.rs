@@ -120,6 +120,59 @@ impl Camera {
         Ray::new(origin + self.near * dir, dir)
     }
 
+    /// Whether it is orthographic (its rays share one direction: no light
+    /// path can be connected to it).
+    #[must_use]
+    pub fn is_orthographic(&self) -> bool {
+        self.ortho_width.is_some()
+    }
+
+    /// The connection of scene point `p` to the camera, the lens point
+    /// drawn from `u` (the eye for a pinhole): where on the film the ray
+    /// from `p` through that point lands, the lens point, and the factor
+    /// that turns the light leaving `p` toward it into a pixel's
+    /// measurement. The camera's importance, normalised so that a camera
+    /// sample's pixel value is the radiance averaged over the pixel, is
+    /// W_e = n_pixels / (A cos^4 theta) per unit lens area, A the film's
+    /// area at unit distance (4 tan^2(fov / 2) aspect) and theta the
+    /// angle to the view axis; the connection's geometry adds cos theta /
+    /// d^2, and dividing by the lens point's density (1 / lens area)
+    /// cancels the lens's area: factor = n_pixels / (A cos^3 theta d^2),
+    /// the same for pinhole and thin lens. `None` for an orthographic
+    /// camera, behind it, before its near distance, or off the film.
+    #[must_use]
+    pub fn connect(&self, p: Vec3, u: Vec2) -> Option<Connection> {
+        if self.ortho_width.is_some() {
+            return None;
+        }
+        let lens = if self.aperture > 0.0 {
+            let l = concentric_disk(u) * self.aperture;
+            self.position + l.x * self.right + l.y * self.up
+        } else {
+            self.position
+        };
+        let v = p - lens;
+        let along = v.dot(self.forward);
+        let dist = v.length();
+        if along <= 0.0 || dist <= self.near {
+            return None;
+        }
+        // The ray from the lens point through p crosses the focus plane
+        // (a pinhole: the unit plane) where the film position is read.
+        let plane = if self.aperture > 0.0 { self.focus_distance } else { 1.0 };
+        let on_plane = lens + v * (plane / along) - self.position;
+        let x = on_plane.dot(self.right) / (plane * self.aspect * self.tan_half);
+        let y = on_plane.dot(self.up) / (plane * self.tan_half);
+        let film = Vec2::new((x + 1.0) * 0.5 * self.width, (1.0 - y) * 0.5 * self.height);
+        if !(film.x >= 0.0 && film.y >= 0.0 && film.x < self.width && film.y < self.height) {
+            return None;
+        }
+        let cos = along / dist;
+        let area = 4.0 * self.tan_half * self.tan_half * self.aspect;
+        let factor = self.width * self.height / (area * cos * cos * cos * dist * dist);
+        Some(Connection { film, lens, factor })
+    }
+
     /// Where the point `p` lands on the film (pixels), if in front of the
     /// camera and inside the image. Used to splat photons as dots.
     #[must_use]
@@ -142,6 +195,18 @@ impl Camera {
         };
         (film.x >= 0.0 && film.y >= 0.0 && film.x < self.width && film.y < self.height).then_some(film)
     }
+}
+
+/// A scene point connected to the camera (see [`Camera::connect`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Connection {
+    /// Where on the film (pixels) the light lands.
+    pub film: Vec2,
+    /// The lens point (the eye for a pinhole).
+    pub lens: Vec3,
+    /// Light leaving the point toward `lens`, times this, is its share of
+    /// the measurement of the pixel at `film` (per light path traced).
+    pub factor: f32,
 }
 
 #[cfg(test)]
@@ -173,6 +238,27 @@ mod tests {
         let r = cam.ray(film, Vec2::ZERO);
         assert!((cam.project(r.at(3.0)).unwrap() - film).length() < 1e-3);
         assert!((cam.pixel_footprint(100.0) - 0.02).abs() < 1e-7);
+    }
+
+    #[test]
+    fn connections_land_where_camera_rays_come_from() {
+        for aperture in [0.0, 0.3] {
+            let cam = Camera::new(Vec3::new(0.5, 0.2, 4.0), Vec3::ZERO, Vec3::Y, 50.0, aperture, 4.0, 120, 80);
+            let film = Vec2::new(30.5, 61.25);
+            let lens_u = Vec2::new(0.3, 0.8);
+            let r = cam.ray(film, lens_u);
+            let p = r.at(2.7);
+            let c = cam.connect(p, lens_u).unwrap();
+            assert!((c.film - film).length() < 1e-3, "{aperture}: {} vs {film}", c.film);
+            assert!((c.lens - r.origin).length() < 1e-5);
+            // At the image centre, on the axis: n_pixels / (A d^2).
+            let on_axis = cam.position() + (Vec3::ZERO - cam.position()).normalize() * 3.0;
+            let c = cam.connect(on_axis, Vec2::new(0.5, 0.5)).unwrap();
+            let area = 4.0 * (25f32.to_radians().tan()).powi(2) * 1.5;
+            assert!((c.factor - 120.0 * 80.0 / (area * 9.0)).abs() < 1e-2 * c.factor, "{}", c.factor);
+        }
+        let ortho = Camera::new(Vec3::Z, Vec3::ZERO, Vec3::Y, 50.0, 0.0, 1.0, 8, 8).orthographic(2.0);
+        assert!(ortho.connect(Vec3::ZERO, Vec2::ZERO).is_none());
     }
 
     #[test]

@@ -82,6 +82,10 @@ pub struct Emission {
     /// The emitting surface (shape, triangle index) for area lights, so the
     /// photon's ray can leave it without hitting it.
     pub surface: Option<(u32, u32)>,
+    /// For area lights, the front normal at the origin and the radiance it
+    /// emits (what a camera sees of the point); `None` for lights no
+    /// camera can see (points, spots, directions, the background).
+    pub seen: Option<(Vec3, Rgb)>,
     /// Area density of the origin (1 for a point light's single point;
     /// over the emission disc for distant lights and the background).
     pub pdf_pos: f32,
@@ -231,6 +235,7 @@ impl Light {
                     dir,
                     power: *emission * PI * g.area(),
                     surface: Some((*shape, sp.index)),
+                    seen: Some((sp.n, *emission)),
                     pdf_pos: 1.0 / g.area(),
                     pdf_dir: sampling::cosine_hemisphere_pdf(dir.dot(sp.n)),
                 })
@@ -240,6 +245,7 @@ impl Light {
                 dir: sampling::uniform_sphere(u_dir),
                 power: 4.0 * PI * *intensity,
                 surface: None,
+                seen: None,
                 pdf_pos: 1.0,
                 pdf_dir: sampling::UNIFORM_SPHERE_PDF,
             }),
@@ -248,13 +254,22 @@ impl Light {
                 let fall = Self::spot_falloff(dir.dot(*axis), *cos_total, *cos_start);
                 let power = *intensity * fall * (2.0 * PI * (1.0 - cos_total));
                 let pdf_dir = sampling::uniform_cone_pdf(*cos_total);
-                (fall > 0.0).then_some(Emission { origin: *position, dir, power, surface: None, pdf_pos: 1.0, pdf_dir })
+                (fall > 0.0).then_some(Emission {
+                    origin: *position,
+                    dir,
+                    power,
+                    surface: None,
+                    seen: None,
+                    pdf_pos: 1.0,
+                    pdf_dir,
+                })
             }
             Light::Directional { dir, irradiance } => Some(Emission {
                 origin: disc_point(*dir),
                 dir: *dir,
                 power: *irradiance * PI * ctx.scene_radius * ctx.scene_radius,
                 surface: None,
+                seen: None,
                 pdf_pos: 1.0 / (PI * ctx.scene_radius * ctx.scene_radius),
                 pdf_dir: 0.0,
             }),
@@ -266,6 +281,7 @@ impl Light {
                     dir,
                     power: *radiance * area * 4.0 * PI,
                     surface: None,
+                    seen: None,
                     pdf_pos: 1.0 / area,
                     pdf_dir: sampling::UNIFORM_SPHERE_PDF,
                 })

@@ -53,7 +53,20 @@ impl PixelFilter {
         }
     }
 
-    /// The filter's density at offset `d` (per pixel^2), for tests.
+    /// How far from the pixel centre (pixels, along each axis) its
+    /// offsets reach.
+    #[must_use]
+    pub fn radius(self) -> f32 {
+        match self {
+            PixelFilter::Box => 0.5,
+            PixelFilter::Tent { radius } => radius,
+            PixelFilter::Tent2x2 => 0.75,
+        }
+    }
+
+    /// The filter's density at offset `d` (per pixel^2): what a light
+    /// path's contribution landing at `d` from a pixel's centre gives
+    /// that pixel.
     #[must_use]
     pub fn density(self, d: Vec2) -> f32 {
         let tent = |x: f32, r: f32| (1.0 - x.abs() / r).max(0.0) / r;
@@ -91,11 +104,7 @@ mod tests {
             PixelFilter::Tent { radius: 2.0 },
             PixelFilter::Tent2x2,
         ] {
-            let extent = match filter {
-                PixelFilter::Box => 0.5,
-                PixelFilter::Tent { radius } => radius,
-                PixelFilter::Tent2x2 => 0.75,
-            };
+            let extent = filter.radius();
             let (bins, n) = (40usize, 200_000usize);
             let mut counts = vec![0f64; bins];
             let mut rng = Rng::new(1, Pass::Test, 0, 0);

@@ -35,6 +35,8 @@ pub enum Pass {
     VolumeCausticPhotons = 8,
     /// Volume-map photons aimed at the media.
     VolumeDirectPhotons = 9,
+    /// The light tracer's light paths.
+    LightPaths = 10,
 }
 
 /// SplitMix64 finaliser: a bijective, well-mixing hash of a 64-bit word.

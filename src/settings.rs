@@ -21,6 +21,8 @@ pub enum IntegratorKind {
     Path,
     /// Stochastic progressive photon mapping.
     Sppm,
+    /// Light tracing: light paths connected to the camera.
+    Light,
 }
 
 impl IntegratorKind {
@@ -31,6 +33,7 @@ impl IntegratorKind {
             IntegratorKind::Photon => "photon",
             IntegratorKind::Path => "path",
             IntegratorKind::Sppm => "sppm",
+            IntegratorKind::Light => "light",
         }
     }
 }

@@ -1,25 +1,35 @@
-//! Known-answer tests of the path tracer: each renders a scene whose
-//! radiance has a closed form and checks the image against it, with a
-//! tolerance derived from the estimator's noise.
+//! Known-answer tests of the path tracer (and of the light tracer, its
+//! adjoint): each renders a scene whose radiance has a closed form and
+//! checks the image against it, with a tolerance derived from the
+//! estimator's noise.
 
 mod common;
 use common::{mean_std, render, scene, z_bound};
 use std::f64::consts::PI;
 
-/// A diffuse quad under a point light, seen straight from above: each pixel
-/// must equal the average of albedo/pi * I cos(theta) / d^2 over the pixel's
-/// footprint (the only light path is camera -> quad -> light).
-#[test]
-fn point_light_on_diffuse_quad() {
-    let (albedo, intensity, h, light) = (0.6f64, 2.0f64, 3.0f64, [0.3f64, 0.2, 1.0]);
-    let (w, ht, spp, fov) = (32u32, 32u32, 16u32, 30.0f64);
-    let s = scene(&format!(
-        r#"
+/// A diffuse quad under a point light, seen straight from above: each
+/// pixel must equal the average of albedo/pi * I cos(theta) / d^2 over the
+/// pixel's footprint (the only light path is camera -> quad -> light).
+struct LitQuad;
+
+impl LitQuad {
+    const ALBEDO: f64 = 0.6;
+    const INTENSITY: f64 = 2.0;
+    const H: f64 = 3.0;
+    const LIGHT: [f64; 3] = [0.3, 0.2, 1.0];
+    const SIZE: u32 = 32;
+    const FOV: f64 = 30.0;
+
+    fn scene(integrator: &str, spp: u32, seed: u64) -> photon_render::scene::Loaded {
+        let (a, i, l, w) = (Self::ALBEDO, Self::INTENSITY, Self::LIGHT, Self::SIZE);
+        scene(&format!(
+            r#"
 [render]
-integrator = "path"
+integrator = "{integrator}"
 width = {w}
-height = {ht}
+height = {w}
 spp = {spp}
+seed = {seed}
 max_depth = 4
 [camera]
 position = [0, 0, {h}]
@@ -27,7 +37,7 @@ look_at = [0, 0, 0]
 fov = {fov}
 [materials.m]
 type = "diffuse"
-albedo = [{albedo}, {albedo}, {albedo}]
+albedo = [{a}, {a}, {a}]
 [[shapes]]
 type = "quad"
 origin = [-2, -2, 0]
@@ -37,39 +47,54 @@ material = "m"
 [[lights]]
 type = "point"
 position = [{}, {}, {}]
-intensity = [{intensity}, {intensity}, {intensity}]
+intensity = [{i}, {i}, {i}]
 "#,
-        light[0], light[1], light[2]
-    ));
-    let film = render(&s, 2);
-    let exact = |x: f64, y: f64| {
-        let d = [light[0] - x, light[1] - y, light[2]];
-        let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-        albedo / PI * intensity * (light[2] / d2.sqrt()) / d2
-    };
-    // The camera looks straight down, so film (fx, fy) lands on the plane at
-    // h tan(fov/2) ((2 fx / W - 1) aspect, 1 - 2 fy / H): an affine map.
-    let tan_half = (fov.to_radians() / 2.0).tan();
-    let plane = |fx: f64, fy: f64| {
-        (h * tan_half * (2.0 * fx / f64::from(w) - 1.0), h * tan_half * (1.0 - 2.0 * fy / f64::from(ht)))
-    };
-    let z = z_bound((w * ht) as usize);
-    for py in 0..ht {
-        for px in 0..w {
-            // Footprint average by a 16 x 16 midpoint rule, and the spread
-            // of the integrand over the footprint.
-            let (mut sum, mut lo, mut hi) = (0.0, f64::MAX, f64::MIN);
-            for j in 0..16 {
-                for i in 0..16 {
-                    let (x, y) =
-                        plane(f64::from(px) + (f64::from(i) + 0.5) / 16.0, f64::from(py) + (f64::from(j) + 0.5) / 16.0);
-                    let v = exact(x, y);
-                    sum += v;
-                    lo = lo.min(v);
-                    hi = hi.max(v);
-                }
+            l[0],
+            l[1],
+            l[2],
+            h = Self::H,
+            fov = Self::FOV
+        ))
+    }
+
+    /// Pixel (px, py)'s exact value (its footprint's average, by a 16 x 16
+    /// midpoint rule) and the integrand's range over the footprint.
+    fn exact(px: u32, py: u32) -> (f64, f64, f64) {
+        let l = Self::LIGHT;
+        let radiance = |x: f64, y: f64| {
+            let d = [l[0] - x, l[1] - y, l[2]];
+            let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            Self::ALBEDO / PI * Self::INTENSITY * (l[2] / d2.sqrt()) / d2
+        };
+        // The camera looks straight down, so film (fx, fy) lands on the plane
+        // at h tan(fov/2) ((2 fx / W - 1) aspect, 1 - 2 fy / H): an affine map.
+        let tan_half = (Self::FOV.to_radians() / 2.0).tan();
+        let n = f64::from(Self::SIZE);
+        let plane =
+            |fx: f64, fy: f64| (Self::H * tan_half * (2.0 * fx / n - 1.0), Self::H * tan_half * (1.0 - 2.0 * fy / n));
+        let (mut sum, mut lo, mut hi) = (0.0, f64::MAX, f64::MIN);
+        for j in 0..16 {
+            for i in 0..16 {
+                let (x, y) =
+                    plane(f64::from(px) + (f64::from(i) + 0.5) / 16.0, f64::from(py) + (f64::from(j) + 0.5) / 16.0);
+                let v = radiance(x, y);
+                sum += v;
+                lo = lo.min(v);
+                hi = hi.max(v);
             }
-            let mean = sum / 256.0;
+        }
+        (sum / 256.0, lo, hi)
+    }
+}
+
+#[test]
+fn point_light_on_diffuse_quad() {
+    let spp = 16;
+    let film = render(&LitQuad::scene("path", spp, 0), 2);
+    let z = z_bound((LitQuad::SIZE * LitQuad::SIZE) as usize);
+    for py in 0..LitQuad::SIZE {
+        for px in 0..LitQuad::SIZE {
+            let (mean, lo, hi) = LitQuad::exact(px, py);
             // Uniform samples over the footprint: std <= range / sqrt(12)
             // per sample (bounded by a uniform spread), over spp samples.
             // Plus f32 rounding (1e-5 relative) and the midpoint rule's error
@@ -82,29 +107,47 @@ intensity = [{intensity}, {intensity}, {intensity}]
     }
 }
 
+/// The light tracer on the same quad: its splats through the camera's
+/// importance must give every pixel the same closed form. A pixel's noise
+/// is the count of light paths landing in its footprint, so the tolerance
+/// comes from 16 independent renders (seeds): the image's mean within
+/// Student's t bound for 15 degrees of freedom at 1e-6 (7.9 standard
+/// errors), and each pixel's mean within the same bound shared over the
+/// 1,024 pixels (13.4, both by numerical integration of the t density)
+/// plus the midpoint rule's error.
+#[test]
+fn point_light_on_diffuse_quad_by_light_tracing() {
+    let runs: Vec<photon_render::raster::Image> =
+        (0..16).map(|seed| render(&LitQuad::scene("light", 256, seed), 2)).collect();
+    let n = LitQuad::SIZE;
+    let mut exact_sum = 0.0;
+    for py in 0..n {
+        for px in 0..n {
+            let (exact, lo, hi) = LitQuad::exact(px, py);
+            exact_sum += exact;
+            let values: Vec<f64> = runs.iter().map(|f| f64::from(f.get(px, py).x)).collect();
+            let (mean, std) = mean_std(&values);
+            let se = std / 4.0;
+            assert!(se > 0.0, "pixel ({px}, {py}) has no noise");
+            let tol = 13.4 * se + (hi - lo) / 16.0 + 1e-5 * exact;
+            assert!((mean - exact).abs() <= tol, "pixel ({px}, {py}): {mean} +- {se} vs {exact}");
+        }
+    }
+    let exact = exact_sum / f64::from(n * n);
+    let means: Vec<f64> =
+        runs.iter().map(|f| f.pixels.iter().map(|p| f64::from(p.x)).sum::<f64>() / f64::from(n * n)).collect();
+    let (mean, std) = mean_std(&means);
+    let se = std / 4.0;
+    assert!((mean - exact).abs() <= 7.9 * se, "image mean {mean} +- {se} vs {exact}");
+    assert!(se < 0.01 * exact, "standard error {se} of {exact}");
+}
+
 /// The white furnace: a closed box whose faces all emit Le and reflect with
 /// albedo rho. Radiance is Le / (1 - rho) everywhere.
 #[test]
 fn furnace_box() {
     let (le, rho) = (0.5f64, 0.7f64);
-    let faces = common::furnace_faces(le);
-    let s = scene(&format!(
-        r#"
-[render]
-integrator = "path"
-width = 32
-height = 32
-spp = 16
-max_depth = 200
-[camera]
-position = [0.1, 0.2, 0.3]
-look_at = [1, 0.5, -1]
-fov = 90
-[materials.m]
-type = "diffuse"
-albedo = [{rho}, {rho}, {rho}]
-{faces}"#
-    ));
+    let s = common::furnace_box("path", 32, 16, 0, le, rho);
     let film = render(&s, 2);
     let exact = le / (1.0 - rho);
     // Truncation at max_depth loses rho^(201) Le / (1 - rho): negligible.

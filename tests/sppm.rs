@@ -4,7 +4,7 @@
 //! the rate at which the variance of a caustic falls with passes.
 
 mod common;
-use common::{mean_std, scene, shipped};
+use common::{mean_std, shipped};
 use photon_render::integrator::{Integrator, Quiet};
 use photon_render::raster::Image;
 use photon_render::render::part::{PartInfo, merge, read_part, write_part};
@@ -17,44 +17,17 @@ use photon_render::settings::{PassSet, RadiusSchedule};
 /// errors, of a mean of 32 independent renders.
 const T31: f64 = 6.07;
 
-/// Camera inside a closed diffuse sphere of radius 1 and albedo 0.5, lit by
-/// a point light of intensity pi at its centre: every surface point
-/// receives E = pi / R^2 directly and reflects L = rho (E / pi + L), so L =
-/// rho / (1 - rho) = 1 everywhere. The photons' density is uniform and a
-/// sphere's cap of chord r has area pi r^2 exactly, so the estimate has no
-/// kernel bias at any radius: each render's mean is 1 up to its noise.
+/// The sphere lit from its centre ([`common::lit_sphere`]) under sppm.
+/// The photons' density is uniform and a sphere's cap of chord r has area
+/// pi r^2 exactly, so the estimate has no kernel bias at any radius: each
+/// render's mean is 1 up to its noise.
 fn lit_sphere(schedule: &str, seed: u64) -> Loaded {
-    scene(&format!(
-        r#"
-[render]
-integrator = "sppm"
-width = 16
-height = 16
-spp = 8
-seed = {seed}
-max_depth = 100
-[camera]
-position = [0.2, -0.1, 0.3]
-look_at = [1, 0.3, -0.5]
-fov = 80
-[sppm]
-photons_per_pass = 4000
-radius_schedule = "{schedule}"
-initial_radius = 0.15
-[materials.m]
-type = "diffuse"
-albedo = [0.5, 0.5, 0.5]
-[[shapes]]
-type = "sphere"
-center = [0, 0, 0]
-radius = 1
-material = "m"
-[[lights]]
-type = "point"
-position = [0, 0, 0]
-intensity = [3.14159265, 3.14159265, 3.14159265]
-"#
-    ))
+    common::lit_sphere(
+        "sppm",
+        8,
+        seed,
+        &format!("[sppm]\nphotons_per_pass = 4000\nradius_schedule = \"{schedule}\"\ninitial_radius = 0.15\n"),
+    )
 }
 
 fn mean_luminance(image: &Image) -> f64 {

@@ -56,8 +56,8 @@ pub struct Cli {
     /// Image height in pixels.
     #[arg(long, value_name = "H", value_parser = clap::value_parser!(u32).range(1..))]
     pub height: Option<u32>,
-    /// Integrator: photon, path or sppm.
-    #[arg(long, value_name = "NAME", value_parser = ["photon", "path", "sppm"])]
+    /// Integrator: photon, path, sppm or light.
+    #[arg(long, value_name = "NAME", value_parser = ["photon", "path", "sppm", "light"])]
     pub integrator: Option<String>,
     /// Seed of every random stream.
     #[arg(long, value_name = "S")]

@@ -40,7 +40,9 @@ pub fn image_report(scene: &Scene, integrator: &Integrator, rendered: &Rendered,
                 seconds: p.data.translucency.seconds,
             },
         ),
-        Integrator::Path(_) | Integrator::Sppm(_) => (PhotonMaps::default(), SubsurfaceReport::default()),
+        Integrator::Path(_) | Integrator::Sppm(_) | Integrator::Light(_) => {
+            (PhotonMaps::default(), SubsurfaceReport::default())
+        }
     };
     ImageReport {
         scene: facts.scene_file.display().to_string(),

@@ -11,6 +11,7 @@
 pub mod direct;
 pub mod gather;
 pub mod irradiance_cache;
+pub mod light;
 pub mod path;
 pub mod photon;
 pub mod sppm;
@@ -68,6 +69,8 @@ pub enum Integrator {
     Photon(Box<photon::PhotonIntegrator>),
     /// Progressive photon mapping.
     Sppm(sppm::SppmIntegrator),
+    /// The light tracer.
+    Light(light::LightTracer),
 }
 
 impl Integrator {
@@ -79,21 +82,12 @@ impl Integrator {
     pub fn new(scene: &Scene, settings: Settings) -> Result<Self> {
         match settings.integrator {
             IntegratorKind::Path => {
-                if let Some((i, _)) = scene.materials.iter().enumerate().find(|(_, m)| m.subsurface().is_some()) {
-                    let (name, at) = &scene.material_names[i];
-                    return Err(Error::Scene {
-                        file: scene.file.clone(),
-                        at: *at,
-                        msg: format!(
-                            "materials.{name}.type: the path integrator does not render \"subsurface\" materials \
-                             yet (use integrator = \"photon\")"
-                        ),
-                    });
-                }
+                refuse_subsurface(scene, "path")?;
                 Ok(Integrator::Path(path::PathTracer { settings }))
             }
             IntegratorKind::Photon => Ok(Integrator::Photon(Box::new(photon::PhotonIntegrator::new(settings)))),
             IntegratorKind::Sppm => Ok(Integrator::Sppm(sppm::SppmIntegrator::new(scene, settings)?)),
+            IntegratorKind::Light => Ok(Integrator::Light(light::LightTracer::new(scene, settings)?)),
         }
     }
 
@@ -104,6 +98,7 @@ impl Integrator {
             Integrator::Path(p) => &p.settings,
             Integrator::Photon(p) => p.settings(),
             Integrator::Sppm(s) => &s.settings,
+            Integrator::Light(l) => &l.settings,
         }
     }
 
@@ -116,7 +111,7 @@ impl Integrator {
     pub fn prepare(&mut self, scene: &Scene, progress: &dyn Progress) -> Result<f64> {
         let start = std::time::Instant::now();
         match self {
-            Integrator::Path(_) | Integrator::Sppm(_) => {}
+            Integrator::Path(_) | Integrator::Sppm(_) | Integrator::Light(_) => {}
             Integrator::Photon(p) => p.prepare(scene, progress)?,
         }
         Ok(start.elapsed().as_secs_f64())
@@ -140,6 +135,7 @@ impl Integrator {
             Integrator::Path(p) => PassIntegrator::Path(p),
             Integrator::Photon(p) => PassIntegrator::Photon(p),
             Integrator::Sppm(s) => PassIntegrator::Sppm(Box::new(s.begin_pass(scene, index)?)),
+            Integrator::Light(l) => PassIntegrator::Light(l),
         })
     }
 }
@@ -153,11 +149,15 @@ pub enum PassIntegrator<'a> {
     Photon(&'a photon::PhotonIntegrator),
     /// A pass of progressive photon mapping, with its photons.
     Sppm(Box<sppm::SppmPass>),
+    /// The light tracer, whose passes splat light paths instead of taking
+    /// camera samples ([`light::LightTracer::pass`]).
+    Light(&'a light::LightTracer),
 }
 
 impl PassIntegrator<'_> {
     /// Radiance along camera ray `ray`, drawing from `sampler` (for
-    /// progressive photon mapping, under the global radius schedule).
+    /// progressive photon mapping, under the global radius schedule; the
+    /// light tracer takes no camera samples: black).
     pub fn radiance(
         &self,
         scene: &Scene,
@@ -170,7 +170,30 @@ impl PassIntegrator<'_> {
             PassIntegrator::Path(p) => p.radiance(scene, ray, sampler, rays),
             PassIntegrator::Photon(p) => p.radiance(scene, ray, sampler, rays, &mut scratch.photon),
             PassIntegrator::Sppm(s) => s.radiance(scene, ray, sampler, rays, scratch),
+            PassIntegrator::Light(_) => Rgb::ZERO,
         }
+    }
+}
+
+/// Refuse `scene` for the integrator named `name` when it has a subsurface
+/// material: the error names the material and its place in the file.
+///
+/// # Errors
+/// The scene has a subsurface material.
+pub fn refuse_subsurface(scene: &Scene, name: &str) -> Result<()> {
+    match scene.materials.iter().enumerate().find(|(_, m)| m.subsurface().is_some()) {
+        Some((i, _)) => {
+            let (material, at) = &scene.material_names[i];
+            Err(Error::Scene {
+                file: scene.file.clone(),
+                at: *at,
+                msg: format!(
+                    "materials.{material}.type: the {name} integrator does not render \"subsurface\" materials \
+                     (use integrator = \"photon\")"
+                ),
+            })
+        }
+        None => Ok(()),
     }
 }
 

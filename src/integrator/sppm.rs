@@ -49,7 +49,7 @@ use super::gather::{GatherPoint, PhotonData, gather_normal, walk};
 use super::{Prev, RayCount, ScatterVertex, Scratch, direct_light, emission_found};
 use crate::bssrdf::Translucency;
 use crate::color::Rgb;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::material::Transport;
 use crate::math::Ray;
 use crate::photon::progressive_pass;
@@ -80,17 +80,7 @@ impl SppmIntegrator {
     /// # Errors
     /// The scene has a subsurface material (named, with its place in the file).
     pub fn new(scene: &Scene, settings: Settings) -> Result<Self> {
-        if let Some((i, _)) = scene.materials.iter().enumerate().find(|(_, m)| m.subsurface().is_some()) {
-            let (name, at) = &scene.material_names[i];
-            return Err(Error::Scene {
-                file: scene.file.clone(),
-                at: *at,
-                msg: format!(
-                    "materials.{name}.type: the sppm integrator does not render \"subsurface\" materials \
-                     (use integrator = \"photon\")"
-                ),
-            });
-        }
+        super::refuse_subsurface(scene, "sppm")?;
         Ok(SppmIntegrator { settings })
     }
 

@@ -185,6 +185,11 @@ impl<'a> Progressive<'a> {
     pub fn pass(&mut self, index: u32, progress: &dyn Progress) -> Result<()> {
         let pass = self.integrator.begin_pass(self.scene, index)?;
         let stats = match (&pass, &mut self.pixels) {
+            (PassIntegrator::Light(light), _) => {
+                let rays = light.pass(self.scene, index, &mut self.film);
+                progress.advance(tile_count(self.scene));
+                RenderStats { rays, dropped_samples: 0 }
+            }
             (PassIntegrator::Sppm(sppm), Some(pixels)) => {
                 per_pixel_pass(self.scene, self.integrator, sppm, index, pixels, &mut self.film, progress)
             }

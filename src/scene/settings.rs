@@ -113,7 +113,12 @@ pub(super) fn render_settings(ctx: &Ctx, r: &RenderDesc) -> Result<RenderParts> 
     let integrator = ctx.one_of(
         &at("integrator"),
         &r.integrator,
-        &[("photon", IntegratorKind::Photon), ("path", IntegratorKind::Path), ("sppm", IntegratorKind::Sppm)],
+        &[
+            ("photon", IntegratorKind::Photon),
+            ("path", IntegratorKind::Path),
+            ("sppm", IntegratorKind::Sppm),
+            ("light", IntegratorKind::Light),
+        ],
         &["bdpt", "radiosity"],
     )?;
     if r.width == 0 {

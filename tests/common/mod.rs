@@ -68,3 +68,64 @@ pub fn furnace_faces(le: f64) -> String {
     }
     faces
 }
+
+/// Camera inside a closed diffuse sphere of radius 1 and albedo 0.5, lit by
+/// a point light of intensity pi at its centre, rendered by `integrator`
+/// at 16 x 16 with `spp` and `seed` (`extra`: more tables): every surface
+/// point receives E = pi / R^2 directly and reflects L = rho (E / pi + L),
+/// so L = rho / (1 - rho) = 1 everywhere.
+pub fn lit_sphere(integrator: &str, spp: u32, seed: u64, extra: &str) -> Loaded {
+    scene(&format!(
+        r#"
+[render]
+integrator = "{integrator}"
+width = 16
+height = 16
+spp = {spp}
+seed = {seed}
+max_depth = 100
+[camera]
+position = [0.2, -0.1, 0.3]
+look_at = [1, 0.3, -0.5]
+fov = 80
+{extra}
+[materials.m]
+type = "diffuse"
+albedo = [0.5, 0.5, 0.5]
+[[shapes]]
+type = "sphere"
+center = [0, 0, 0]
+radius = 1
+material = "m"
+[[lights]]
+type = "point"
+position = [0, 0, 0]
+intensity = [3.14159265, 3.14159265, 3.14159265]
+"#
+    ))
+}
+
+/// The white furnace (a closed box whose faces emit `le` and reflect with
+/// albedo `rho`, radiance le / (1 - rho) everywhere) rendered by
+/// `integrator` at `size` x `size` with `spp` and `seed`.
+pub fn furnace_box(integrator: &str, size: u32, spp: u32, seed: u64, le: f64, rho: f64) -> Loaded {
+    let faces = furnace_faces(le);
+    scene(&format!(
+        r#"
+[render]
+integrator = "{integrator}"
+width = {size}
+height = {size}
+spp = {spp}
+seed = {seed}
+max_depth = 200
+[camera]
+position = [0.1, 0.2, 0.3]
+look_at = [1, 0.5, -1]
+fov = 90
+[materials.m]
+type = "diffuse"
+albedo = [{rho}, {rho}, {rho}]
+{faces}"#
+    ))
+}

@@ -95,6 +95,12 @@ impl Camera {
         self.position
     }
 
+    /// The distance along each ray before which it sees nothing.
+    #[must_use]
+    pub fn near(&self) -> f32 {
+        self.near
+    }
+
     /// The ray through continuous film position `film` (pixels, origin at the
     /// top-left corner), with lens sample `lens` in [0,1)^2.
     #[must_use]
@@ -139,9 +145,12 @@ impl Camera {
     /// d^2, and dividing by the lens point's density (1 / lens area)
     /// cancels the lens's area: factor = n_pixels / (A cos^3 theta d^2),
     /// the same for pinhole and thin lens. `None` for an orthographic
-    /// camera, behind it, before its near distance, or off the film.
+    /// camera, behind it, before its near distance, or more than `margin`
+    /// pixels off the film (a pixel filter wider than a pixel gives the
+    /// border pixels light from beyond the edge, as camera samples there
+    /// look beyond it).
     #[must_use]
-    pub fn connect(&self, p: Vec3, u: Vec2) -> Option<Connection> {
+    pub fn connect(&self, p: Vec3, u: Vec2, margin: f32) -> Option<Connection> {
         if self.ortho_width.is_some() {
             return None;
         }
@@ -164,7 +173,8 @@ impl Camera {
         let x = on_plane.dot(self.right) / (plane * self.aspect * self.tan_half);
         let y = on_plane.dot(self.up) / (plane * self.tan_half);
         let film = Vec2::new((x + 1.0) * 0.5 * self.width, (1.0 - y) * 0.5 * self.height);
-        if !(film.x >= 0.0 && film.y >= 0.0 && film.x < self.width && film.y < self.height) {
+        let inside = |v: f32, size: f32| v >= -margin && v < size + margin;
+        if !(inside(film.x, self.width) && inside(film.y, self.height)) {
             return None;
         }
         let cos = along / dist;
@@ -248,17 +258,17 @@ mod tests {
             let lens_u = Vec2::new(0.3, 0.8);
             let r = cam.ray(film, lens_u);
             let p = r.at(2.7);
-            let c = cam.connect(p, lens_u).unwrap();
+            let c = cam.connect(p, lens_u, 0.0).unwrap();
             assert!((c.film - film).length() < 1e-3, "{aperture}: {} vs {film}", c.film);
             assert!((c.lens - r.origin).length() < 1e-5);
             // At the image centre, on the axis: n_pixels / (A d^2).
             let on_axis = cam.position() + (Vec3::ZERO - cam.position()).normalize() * 3.0;
-            let c = cam.connect(on_axis, Vec2::new(0.5, 0.5)).unwrap();
+            let c = cam.connect(on_axis, Vec2::new(0.5, 0.5), 0.0).unwrap();
             let area = 4.0 * (25f32.to_radians().tan()).powi(2) * 1.5;
             assert!((c.factor - 120.0 * 80.0 / (area * 9.0)).abs() < 1e-2 * c.factor, "{}", c.factor);
         }
         let ortho = Camera::new(Vec3::Z, Vec3::ZERO, Vec3::Y, 50.0, 0.0, 1.0, 8, 8).orthographic(2.0);
-        assert!(ortho.connect(Vec3::ZERO, Vec2::ZERO).is_none());
+        assert!(ortho.connect(Vec3::ZERO, Vec2::ZERO, 0.0).is_none());
     }
 
     #[test]

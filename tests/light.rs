@@ -47,13 +47,20 @@ fn the_same_bits_at_any_thread_count() {
 }
 
 /// cornell-box (diffuse, no mirror or glass: the light tracer sees all of
-/// it) at 32 x 32: every 8 x 8 block's mean over 16 light-traced renders
-/// against its mean over 16 path-traced ones, within the bound for their
-/// difference: Welch's t with about 30 degrees of freedom at 1e-6 shared
-/// over the 16 blocks, 7.1 standard errors (numerical integration of the t
-/// density), each side's error from its own spread.
+/// it) at 32 x 32, with a tent pixel filter (the light tracer splats
+/// through it, border pixels included) and max_depth = 2 (a connection is
+/// a path's last event: one more and the light tracer would be brighter):
+/// every 8 x 8 block's mean over 16 light-traced renders against its mean
+/// over 16 path-traced ones, within the bound for their difference:
+/// Welch's t with about 30 degrees of freedom at 1e-6 shared over the 16
+/// blocks, 7.1 standard errors (numerical integration of the t density),
+/// each side's error from its own spread.
 #[test]
 fn cornell_box_matches_the_path_tracer_block_by_block() {
+    let path = common::shipped("cornell-box.toml");
+    let text =
+        std::fs::read_to_string(&path).unwrap().replace("max_depth = 64", "max_depth = 2\npixel_filter = \"tent\"");
+    assert!(text.contains("pixel_filter = \"tent\""));
     let renders = |integrator: &str, spp: u32| -> Vec<Vec<f64>> {
         (0..16)
             .map(|seed| {
@@ -65,7 +72,7 @@ fn cornell_box_matches_the_path_tracer_block_by_block() {
                     integrator: Some(integrator.into()),
                     ..Default::default()
                 };
-                let loaded = photon_render::scene::load(&common::shipped("cornell-box.toml"), &o).unwrap();
+                let loaded = photon_render::scene::parse(&path, &text, &o).unwrap();
                 photon_render::metrics::block_means(&render(&loaded, 2))
             })
             .collect()

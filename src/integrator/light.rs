@@ -32,6 +32,7 @@ use crate::error::{Error, Result};
 use crate::film::{Film, Splats};
 use crate::lightpath::{LightSink, LightVertex, MediumVertex, WalkLimits, adjoint_correction, walk};
 use crate::math::{Ray, Vec2, Vec3};
+use crate::pixel_filter::PixelFilter;
 use crate::sampling::{Pass, Rng};
 use crate::scene::{Scene, spawn};
 use crate::settings::Settings;
@@ -75,7 +76,12 @@ impl LightTracer {
         let chunks: Vec<(Splats, RayCount)> = (0..paths.div_ceil(CHUNK))
             .into_par_iter()
             .map(|c| {
-                let mut sink = CameraSink { scene, splats: Splats::default(), rays: RayCount::default() };
+                let mut sink = CameraSink {
+                    scene,
+                    max_depth: self.settings.max_depth,
+                    splats: Splats::default(),
+                    rays: RayCount::default(),
+                };
                 for i in c * CHUNK..((c + 1) * CHUNK).min(paths) {
                     let mut rng = Rng::new(self.settings.sampling.seed, Pass::LightPaths, first + i, 0);
                     sink.rays.camera += 1;
@@ -105,7 +111,7 @@ fn trace_one(scene: &Scene, limits: WalkLimits, rng: &mut Rng, sink: &mut Camera
     if let Some((n, le)) = e.seen {
         // The light's point seen from the camera: Le |cos| / (pdf_A p_light).
         let u = rng.vec2();
-        if let Some(c) = scene.camera.connect(e.origin, u) {
+        if let Some(c) = scene.camera.connect(e.origin, u, film_margin(scene)) {
             let to_camera = (c.lens - e.origin).normalize();
             let cos = n.dot(to_camera);
             if cos > 0.0 {
@@ -123,8 +129,19 @@ fn trace_one(scene: &Scene, limits: WalkLimits, rng: &mut Rng, sink: &mut Camera
 /// The walker's sink: each vertex connected to the camera.
 struct CameraSink<'a> {
     scene: &'a Scene,
+    /// Most scattering events of a path (the connection's vertex counts).
+    max_depth: u32,
     splats: Splats,
     rays: RayCount,
+}
+
+/// How far off the film a connection may land and still reach a pixel
+/// through `scene`'s pixel filter.
+fn film_margin(scene: &Scene) -> f32 {
+    match scene.image.pixel_filter {
+        PixelFilter::Box => 0.0,
+        f => f.radius(),
+    }
 }
 
 impl CameraSink<'_> {
@@ -136,7 +153,8 @@ impl CameraSink<'_> {
             return;
         }
         self.rays.total += 1;
-        let dist = (lens - ray.origin).length();
+        // Camera rays start `near` from the lens: what lies nearer is not seen.
+        let dist = (lens - ray.origin).length() - self.scene.camera.near();
         let tr = self.scene.transmittance(ray, dist, medium, rng);
         if tr == Rgb::ZERO {
             return;
@@ -147,7 +165,7 @@ impl CameraSink<'_> {
         let r = filter.radius();
         let (x0, x1) = ((film.x - r - 0.5).floor() as i64, (film.x + r - 0.5).ceil() as i64);
         let (y0, y1) = ((film.y - r - 0.5).floor() as i64, (film.y + r - 0.5).ceil() as i64);
-        if r <= 0.5 {
+        if filter == PixelFilter::Box {
             // The box: the one pixel the point lies in.
             let (x, y) = (film.x.floor() as i64, film.y.floor() as i64);
             if (0..w).contains(&x) && (0..h).contains(&y) {
@@ -169,13 +187,18 @@ impl CameraSink<'_> {
 
 impl LightSink for CameraSink<'_> {
     fn vertex(&mut self, v: &LightVertex, rng: &mut Rng) {
-        let Some(c) = self.scene.camera.connect(v.hit.p, rng.vec2()) else { return };
+        // The connection scatters at the vertex: one event more than the
+        // path has made.
+        if v.bounces >= self.max_depth {
+            return;
+        }
+        let Some(c) = self.scene.camera.connect(v.hit.p, rng.vec2(), film_margin(self.scene)) else { return };
         let to_camera = (c.lens - v.hit.p).normalize();
         let sh = &v.hit.shading;
         // The light the vertex sends toward the lens: the BSDF (a delta's is
         // zero) with the cosine at the shading normal and the adjoint
         // correction, as the walker weights its own scatterings.
-        let f = v.material.eval(sh, v.toward_light, to_camera)
+        let f = v.material.eval(sh, to_camera, v.toward_light)
             * (to_camera.dot(sh.n).abs() * adjoint_correction(sh, v.toward_light, to_camera));
         if f == Rgb::ZERO {
             return;
@@ -186,7 +209,7 @@ impl LightSink for CameraSink<'_> {
     }
 
     fn medium_vertex(&mut self, v: &MediumVertex, rng: &mut Rng) -> bool {
-        if let Some(c) = self.scene.camera.connect(v.p, rng.vec2()) {
+        if let Some(c) = self.scene.camera.connect(v.p, rng.vec2(), film_margin(self.scene)) {
             let to_camera = (c.lens - v.p).normalize();
             // Light travels along -toward_light and leaves toward the camera.
             let phase = self.scene.media[v.medium as usize].phase().p(-v.toward_light.dot(to_camera));

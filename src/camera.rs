@@ -161,26 +161,53 @@ impl Camera {
             self.position
         };
         let v = p - lens;
-        let along = v.dot(self.forward);
         let dist = v.length();
-        if along <= 0.0 || dist <= self.near {
+        if dist <= self.near {
             return None;
         }
-        // The ray from the lens point through p crosses the focus plane
-        // (a pinhole: the unit plane) where the film position is read.
+        let (film, cos) = self.film_position(lens, v / dist, margin)?;
+        let area = 4.0 * self.tan_half * self.tan_half * self.aspect;
+        let factor = self.width * self.height / (area * cos * cos * cos * dist * dist);
+        Some(Connection { film, lens, factor })
+    }
+
+    /// Where on the film (pixels) the ray leaving lens point `lens` along
+    /// unit direction `dir` comes from, and the cosine of its angle to the
+    /// view axis; `None` behind the camera or more than `margin` pixels
+    /// off the film.
+    fn film_position(&self, lens: Vec3, dir: Vec3, margin: f32) -> Option<(Vec2, f32)> {
+        let cos = dir.dot(self.forward);
+        if cos <= 0.0 {
+            return None;
+        }
+        // The ray crosses the focus plane (a pinhole: the unit plane) where
+        // the film position is read.
         let plane = if self.aperture > 0.0 { self.focus_distance } else { 1.0 };
-        let on_plane = lens + v * (plane / along) - self.position;
+        let on_plane = lens + dir * (plane / cos) - self.position;
         let x = on_plane.dot(self.right) / (plane * self.aspect * self.tan_half);
         let y = on_plane.dot(self.up) / (plane * self.tan_half);
         let film = Vec2::new((x + 1.0) * 0.5 * self.width, (1.0 - y) * 0.5 * self.height);
         let inside = |v: f32, size: f32| v >= -margin && v < size + margin;
-        if !(inside(film.x, self.width) && inside(film.y, self.height)) {
-            return None;
+        (inside(film.x, self.width) && inside(film.y, self.height)).then_some((film, cos))
+    }
+
+    /// The solid-angle density with which camera samples leave lens point
+    /// `lens` along unit direction `dir`, taking the film position as
+    /// uniform over the film: 1 / (A cos^3 theta), A the film's area at
+    /// unit distance, for pinhole and thin lens alike. It is that up to
+    /// `margin` pixels beyond the film (where a pixel filter wider than a
+    /// pixel makes camera samples reach, so light tracing's strategies
+    /// count there too), 0 further off, and 0 for an orthographic camera
+    /// (its one direction is a delta).
+    #[must_use]
+    pub fn pdf_dir(&self, lens: Vec3, dir: Vec3, margin: f32) -> f32 {
+        if self.ortho_width.is_some() {
+            return 0.0;
         }
-        let cos = along / dist;
-        let area = 4.0 * self.tan_half * self.tan_half * self.aspect;
-        let factor = self.width * self.height / (area * cos * cos * cos * dist * dist);
-        Some(Connection { film, lens, factor })
+        match self.film_position(lens, dir, margin) {
+            Some((_, cos)) => 1.0 / (4.0 * self.tan_half * self.tan_half * self.aspect * cos * cos * cos),
+            None => 0.0,
+        }
     }
 
     /// Where the point `p` lands on the film (pixels), if in front of the

@@ -20,6 +20,8 @@
 use crate::color::Rgb;
 use crate::error::{Error, Result};
 use crate::imagefile::write_atomically;
+use crate::math::Vec2;
+use crate::pixel_filter::PixelFilter;
 use crate::raster::Image;
 use glam::DVec3;
 use std::path::Path;
@@ -85,6 +87,33 @@ impl Splats {
     /// Splat `value` (one light path's contribution) onto pixel (x, y).
     pub fn splat(&mut self, x: u32, y: u32, value: Rgb) {
         self.list.push((x, y, value));
+    }
+
+    /// Spread `value`, landing at film position `film` (pixels) of a
+    /// `width` x `height` film, over the pixels `filter` gives it to, each
+    /// its share by the filter's density at its offset from their centre
+    /// (the box: the one pixel the point lies in). What lands off the film
+    /// is dropped.
+    pub fn spread(&mut self, filter: PixelFilter, (width, height): (u32, u32), film: Vec2, value: Rgb) {
+        let (w, h) = (i64::from(width), i64::from(height));
+        if filter == PixelFilter::Box {
+            let (x, y) = (film.x.floor() as i64, film.y.floor() as i64);
+            if (0..w).contains(&x) && (0..h).contains(&y) {
+                self.splat(x as u32, y as u32, value);
+            }
+            return;
+        }
+        let r = filter.radius();
+        let (x0, x1) = ((film.x - r - 0.5).floor() as i64, (film.x + r - 0.5).ceil() as i64);
+        let (y0, y1) = ((film.y - r - 0.5).floor() as i64, (film.y + r - 0.5).ceil() as i64);
+        for y in y0.max(0)..=y1.min(h - 1) {
+            for x in x0.max(0)..=x1.min(w - 1) {
+                let weight = filter.density(film - Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
+                if weight > 0.0 {
+                    self.splat(x as u32, y as u32, value * weight);
+                }
+            }
+        }
     }
 }
 

@@ -67,6 +67,9 @@ pub struct LightSample {
     pub pdf: f32,
     /// A point or directional light: no other strategy can find it.
     pub delta: bool,
+    /// The front normal at the sampled point of an area light (zero for
+    /// the other lights).
+    pub n: Vec3,
 }
 
 /// A photon leaving a light: where, which way, and its flux before the
@@ -157,13 +160,13 @@ impl Light {
                 if sp.n.dot(wi) >= 0.0 || pdf <= 0.0 || !pdf.is_finite() {
                     return None;
                 }
-                Some(LightSample { wi, dist, li: *emission, pdf, delta: false })
+                Some(LightSample { wi, dist, li: *emission, pdf, delta: false, n: sp.n })
             }
             Light::Point { position, intensity } => {
                 let d = *position - x;
                 let dist2 = d.length_squared();
                 let dist = dist2.sqrt();
-                Some(LightSample { wi: d / dist, dist, li: *intensity / dist2, pdf: 1.0, delta: true })
+                Some(LightSample { wi: d / dist, dist, li: *intensity / dist2, pdf: 1.0, delta: true, n: Vec3::ZERO })
             }
             Light::Spot { position, axis, intensity, cos_total, cos_start } => {
                 let d = *position - x;
@@ -171,17 +174,30 @@ impl Light {
                 let dist = dist2.sqrt();
                 let wi = d / dist;
                 let fall = Self::spot_falloff((-wi).dot(*axis), *cos_total, *cos_start);
-                (fall > 0.0).then(|| LightSample { wi, dist, li: *intensity * fall / dist2, pdf: 1.0, delta: true })
+                (fall > 0.0).then(|| LightSample {
+                    wi,
+                    dist,
+                    li: *intensity * fall / dist2,
+                    pdf: 1.0,
+                    delta: true,
+                    n: Vec3::ZERO,
+                })
             }
-            Light::Directional { dir, irradiance } => {
-                Some(LightSample { wi: -*dir, dist: f32::INFINITY, li: *irradiance, pdf: 1.0, delta: true })
-            }
+            Light::Directional { dir, irradiance } => Some(LightSample {
+                wi: -*dir,
+                dist: f32::INFINITY,
+                li: *irradiance,
+                pdf: 1.0,
+                delta: true,
+                n: Vec3::ZERO,
+            }),
             Light::Background { radiance } => Some(LightSample {
                 wi: sampling::uniform_sphere(u),
                 dist: f32::INFINITY,
                 li: *radiance,
                 pdf: sampling::UNIFORM_SPHERE_PDF,
                 delta: false,
+                n: Vec3::ZERO,
             }),
         }
     }
@@ -287,6 +303,47 @@ impl Light {
                 })
             }
         }
+    }
+
+    /// The densities with which [`Self::sample_le`] emits along unit
+    /// direction `dir` from a point of normal `n` on the light (ignored but
+    /// for area lights): (area density of the point, solid-angle density
+    /// of the direction), as its [`Emission`] reports them. For distant
+    /// lights and the background the point lies on the emission disc; a
+    /// directional light's one direction has density 0 (a delta).
+    #[must_use]
+    pub fn emission_pdf(&self, ctx: &LightContext, n: Vec3, dir: Vec3) -> (f32, f32) {
+        let disc = 1.0 / (PI * ctx.scene_radius * ctx.scene_radius);
+        match self {
+            Light::Area { shape, .. } => {
+                let g = &ctx.shapes[*shape as usize];
+                // Quads emit about their fixed normal, the others about the point's.
+                let axis = match g {
+                    Geometry::Quad(q) => q.normal,
+                    _ => n,
+                };
+                (1.0 / g.area(), sampling::cosine_hemisphere_pdf(dir.dot(axis)))
+            }
+            Light::Point { .. } => (1.0, sampling::UNIFORM_SPHERE_PDF),
+            Light::Spot { axis, cos_total, .. } => {
+                (1.0, if dir.dot(*axis) >= *cos_total { sampling::uniform_cone_pdf(*cos_total) } else { 0.0 })
+            }
+            Light::Directional { .. } => (disc, 0.0),
+            Light::Background { .. } => (disc, sampling::UNIFORM_SPHERE_PDF),
+        }
+    }
+
+    /// Whether the light is a point or a single direction, which no ray
+    /// can find by chance.
+    #[must_use]
+    pub fn is_delta(&self) -> bool {
+        matches!(self, Light::Point { .. } | Light::Spot { .. } | Light::Directional { .. })
+    }
+
+    /// Whether it lies at infinity (a direction, not a place).
+    #[must_use]
+    pub fn is_infinite(&self) -> bool {
+        matches!(self, Light::Directional { .. } | Light::Background { .. })
     }
 
     /// Solid-angle density with which `sample_li` at `x` would pick the

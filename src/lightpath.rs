@@ -1,8 +1,8 @@
 //! The light-path walker: one light path from an emission through the
 //! scene, scattered by the materials' sampling, each vertex reported to a
-//! [`LightSink`] that decides what to keep (the photon maps are one sink;
-//! progressive photon mapping and bidirectional path tracing will be
-//! others). The walker owns what every light path shares: Russian
+//! [`LightSink`] that decides what to keep (the photon maps are one sink,
+//! progressive photon mapping's another, bidirectional path tracing's
+//! light subpaths, which the light tracer shares, a third). The walker owns what every light path shares: Russian
 //! roulette, the depth limit, the vertices' densities, and the one
 //! correction light-carried quantities need at shading normals.
 //!
@@ -55,7 +55,10 @@ pub struct LightVertex<'a> {
     /// Area density with which the previous vertex's sampling chose this
     /// point: by the light's emission direction for the first vertex, by
     /// the BSDF for the rest; 0 after a delta (a specular lobe, a distant
-    /// light's one direction), which no other strategy can sample.
+    /// light's one direction), which no other strategy can sample. From a
+    /// light at infinity the first vertex's is the direction's density
+    /// over the squared distance from the emission disc, which means
+    /// nothing: such a sink works it out from the disc's density.
     pub pdf_fwd: f32,
 }
 
@@ -78,6 +81,11 @@ pub struct MediumVertex {
     pub after_surface: bool,
     /// The medium's index in the scene.
     pub medium: u32,
+    /// Volume density (per unit solid angle over distance squared, no
+    /// cosine) with which the previous vertex's direction chose this
+    /// point, leaving out the free flight's density along the ray; 0
+    /// after a delta, and when the sink reads no densities.
+    pub pdf_fwd: f32,
 }
 
 /// A light path's scattering at a vertex, after the BSDF was sampled.
@@ -88,18 +96,12 @@ pub struct Scattered {
     /// Solid-angle density of the sampled direction (the lobe probability
     /// for a delta).
     pub pdf_fwd: f32,
-    /// Solid-angle density of sampling the reverse direction (toward the
-    /// light, given the sampled one): what bidirectional MIS needs for the
-    /// previous vertex. Zero for deltas.
-    pub pdf_rev: f32,
 }
 
 /// What a light path's vertices are reported to.
 pub trait LightSink {
-    /// Whether the sink reads the vertices' densities (`pdf_fwd`, and the
-    /// reverse densities of [`Scattered`]); a sink that does not (the photon
-    /// maps) spares the walk a BSDF density per bounce. Without them the
-    /// densities are reported as 0.
+    /// Whether the sink reads the vertices' densities (`pdf_fwd`); a sink
+    /// that does not (the photon maps) is reported 0 for them.
     const NEEDS_DENSITIES: bool = false;
 
     /// The path meets a surface. `rng` is the path's stream: what the sink
@@ -186,8 +188,17 @@ pub fn walk<S: LightSink>(
                 }
                 power *= weight / survive;
                 let after_surface = !history.is_empty();
-                let v =
-                    MediumVertex { p, toward_light: -ray.dir, power, bounces, only_specular, after_surface, medium: m };
+                let pdf_fwd = if S::NEEDS_DENSITIES { pdf_dir / (p - ray.origin).length_squared() } else { 0.0 };
+                let v = MediumVertex {
+                    p,
+                    toward_light: -ray.dir,
+                    power,
+                    bounces,
+                    only_specular,
+                    after_surface,
+                    medium: m,
+                    pdf_fwd,
+                };
                 if !sink.medium_vertex(&v, rng) {
                     return;
                 }
@@ -214,12 +225,7 @@ pub fn walk<S: LightSink>(
         bounces += 1;
         let (u, u_lobe) = (rng.vec2(), rng.f32());
         let Some(s) = material.sample(&hit.shading, toward_light, u, u_lobe, Transport::Importance) else { return };
-        let pdf_rev = if S::NEEDS_DENSITIES && !s.lobe.is_specular() {
-            material.pdf(&hit.shading, s.wi, toward_light)
-        } else {
-            0.0
-        };
-        if !sink.scattered(&Scattered { lobe: s.lobe, pdf_fwd: s.pdf, pdf_rev }) {
+        if !sink.scattered(&Scattered { lobe: s.lobe, pdf_fwd: s.pdf }) {
             return;
         }
         history = history | s.lobe;

@@ -64,6 +64,13 @@ impl PixelFilter {
         }
     }
 
+    /// How far beyond the film's edge (pixels) camera samples reach: a
+    /// filter wider than a pixel makes the border pixels look past it.
+    #[must_use]
+    pub fn reach(self) -> f32 {
+        (self.radius() - 0.5).max(0.0)
+    }
+
     /// The filter's density at offset `d` (per pixel^2): what a light
     /// path's contribution landing at `d` from a pixel's centre gives
     /// that pixel.

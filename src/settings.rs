@@ -23,6 +23,8 @@ pub enum IntegratorKind {
     Sppm,
     /// Light tracing: light paths connected to the camera.
     Light,
+    /// Bidirectional path tracing.
+    Bdpt,
 }
 
 impl IntegratorKind {
@@ -34,6 +36,7 @@ impl IntegratorKind {
             IntegratorKind::Path => "path",
             IntegratorKind::Sppm => "sppm",
             IntegratorKind::Light => "light",
+            IntegratorKind::Bdpt => "bdpt",
         }
     }
 }

@@ -173,7 +173,7 @@ fn image_too_large() {
 fn unknown_and_unsupported_integrators() {
     rejects(&replace("integrator = \"path\"", "integrator = \"magic\""), &[], &[], &["bad.toml:2:14", "magic"]);
     rejects(
-        &replace("integrator = \"path\"", "integrator = \"bdpt\""),
+        &replace("integrator = \"path\"", "integrator = \"radiosity\""),
         &[],
         &[],
         &["bad.toml:2:14", "not supported yet"],
@@ -353,6 +353,25 @@ fn photon_sequences_write_numbered_images_and_a_sheet() {
     assert_eq!(images.len(), 4);
     assert_eq!(images[2]["photons"]["caustic"]["emitted"], 800);
     assert_eq!(images[2]["photons"]["global"]["emitted"], 800);
+}
+
+#[test]
+fn bdpt_strategies_write_an_image_each_and_a_sheet() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("good.toml"), GOOD).unwrap();
+    let args = ["good.toml", "--integrator", "bdpt", "--width", "16", "--height", "12", "--spp", "2", "--quiet"];
+    let r = run(dir.path(), &[&args[..], &["--bdpt-strategies", "st", "--strategy-depth", "2"]].concat());
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    for (s, t) in [(0, 2), (1, 1), (0, 3), (1, 2), (2, 1), (0, 4), (1, 3), (2, 2), (3, 1)] {
+        assert!(dir.path().join(format!("st/s{s}-t{t}.exr")).exists(), "s{s}-t{t}.exr");
+    }
+    let sheet = image::open(dir.path().join("st/strategies.png")).unwrap();
+    assert!(sheet.width() > 4 * 16 && sheet.height() > 3 * 12, "rows of up to four images with labels");
+    assert!(dir.path().join("good.png").exists());
+    // Refused in one line, with nothing written: another integrator, a
+    // folder that cannot be made.
+    rejects(GOOD, &[], &["--bdpt-strategies", "st"], &["--bdpt-strategies", "bdpt"]);
+    rejects(GOOD, &[], &["--integrator", "bdpt", "--bdpt-strategies", "no/such/st"], &["no/such/st"]);
 }
 
 #[test]

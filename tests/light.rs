@@ -6,25 +6,7 @@
 //! tests/analytic.rs.
 
 mod common;
-use common::{mean_std, render};
-
-/// Two-sided 1e-6 quantile of Student's t with 15 degrees of freedom (by
-/// numerical integration of its density): the tolerance, in standard
-/// errors, of a mean of 16 independent renders.
-const T15: f64 = 7.9;
-
-fn mean_y(image: &photon_render::raster::Image) -> f64 {
-    image.pixels.iter().map(|p| f64::from(p.y)).sum::<f64>() / image.pixels.len() as f64
-}
-
-/// Means of 16 independent renders against `exact`, within T15 standard errors.
-fn check_mean(what: &str, exact: f64, render_seed: impl Fn(u64) -> photon_render::raster::Image) {
-    let means: Vec<f64> = (0..16).map(|seed| mean_y(&render_seed(seed))).collect();
-    let (mean, std) = mean_std(&means);
-    let se = std / 4.0;
-    assert!((mean - exact).abs() < T15 * se, "{what}: {mean} +- {se}, expected {exact}");
-    assert!(se > 0.0 && se < 0.02 * exact, "{what}: standard error {se}");
-}
+use common::{check_mean, mean_std, render};
 
 #[test]
 fn a_sphere_lit_from_its_centre_has_radiance_one() {

@@ -50,14 +50,23 @@ pub struct Cli {
     /// With --reference, also log the mean error of this half-open pixel rectangle.
     #[arg(long, value_name = "x0,y0,x1,y1", requires = "reference")]
     pub region: Option<String>,
+    /// With integrator bdpt: write each strategy (s, t)'s weighted share of
+    /// the image, for path depths up to --strategy-depth, as
+    /// DIR/s{S}-t{T}.exr, and all of them as a labelled sheet,
+    /// DIR/strategies.png (rows by depth).
+    #[arg(long, value_name = "DIR")]
+    pub bdpt_strategies: Option<PathBuf>,
+    /// The deepest path --bdpt-strategies shows (default 5).
+    #[arg(long, value_name = "D", requires = "bdpt_strategies", value_parser = clap::value_parser!(u32).range(0..=12))]
+    pub strategy_depth: Option<u32>,
     /// Image width in pixels.
     #[arg(long, value_name = "W", value_parser = clap::value_parser!(u32).range(1..))]
     pub width: Option<u32>,
     /// Image height in pixels.
     #[arg(long, value_name = "H", value_parser = clap::value_parser!(u32).range(1..))]
     pub height: Option<u32>,
-    /// Integrator: photon, path, sppm or light.
-    #[arg(long, value_name = "NAME", value_parser = ["photon", "path", "sppm", "light"])]
+    /// Integrator: photon, path, sppm, light or bdpt.
+    #[arg(long, value_name = "NAME", value_parser = ["photon", "path", "sppm", "light", "bdpt"])]
     pub integrator: Option<String>,
     /// Seed of every random stream.
     #[arg(long, value_name = "S")]

@@ -40,7 +40,7 @@ pub fn image_report(scene: &Scene, integrator: &Integrator, rendered: &Rendered,
                 seconds: p.data.translucency.seconds,
             },
         ),
-        Integrator::Path(_) | Integrator::Sppm(_) | Integrator::Light(_) => {
+        Integrator::Path(_) | Integrator::Sppm(_) | Integrator::Light(_) | Integrator::Bdpt(_) => {
             (PhotonMaps::default(), SubsurfaceReport::default())
         }
     };

@@ -9,17 +9,19 @@ use super::counts::{ImageRun, PhotonCounts, image_runs, photon_counts};
 use super::progress::Bars;
 use super::report::{ImageFacts, image_report};
 use photon_render::error::{Error, Result};
-use photon_render::imagefile::{self, check_writable, write_atomically};
+use photon_render::film::Film;
+use photon_render::imagefile::{self, check_creatable, check_writable, write_atomically};
 use photon_render::integrator::Stage;
+use photon_render::integrator::bdpt::strategy_of;
 use photon_render::integrator::{Integrator, Progress};
 use photon_render::metrics;
 use photon_render::raster::Image;
 use photon_render::render::part::{PartInfo, parse_pass_set, write_part};
-use photon_render::render::{Progressive, RenderStats, Rendered, show_cache, show_photons, tile_count};
+use photon_render::render::{Progressive, RenderStats, Rendered, StrategyFilms, show_cache, show_photons, tile_count};
 use photon_render::report::Report;
 use photon_render::scene::{self, Overrides, Scene};
 use photon_render::settings::{Gather, ImageSettings, IntegratorKind, PassSet, RadiusSchedule, Settings};
-use photon_render::sheet::{sheet_size, write_sheet};
+use photon_render::sheet::{sheet_size, write_rows, write_sheet};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -244,6 +246,8 @@ struct Plan {
     write_every: Option<u32>,
     /// The reference image and region of the convergence log.
     reference: Option<(Image, Option<metrics::Region>)>,
+    /// Where the strategy images go, and the deepest path they show.
+    strategies: Option<(PathBuf, u32)>,
 }
 
 impl Plan {
@@ -309,8 +313,64 @@ impl Plan {
             }
             None => None,
         };
-        Ok(Plan { passes: part, part, time_limit: cli.time_limit, write_every: cli.write_every, reference })
+        let strategies = match &cli.bdpt_strategies {
+            Some(dir) => {
+                Some((strategy_folder(dir, settings, part.is_some(), runs.len())?, cli.strategy_depth.unwrap_or(5)))
+            }
+            None => None,
+        };
+        Ok(Plan { passes: part, part, time_limit: cli.time_limit, write_every: cli.write_every, reference, strategies })
     }
+}
+
+/// The folder of `--bdpt-strategies`, refused in one line unless the
+/// integrator is bdpt and the render one whole image, and unless the
+/// folder exists or can be made in an existing one (it is made when the
+/// images are written, after the render).
+fn strategy_folder(dir: &Path, settings: &Settings, part: bool, images: usize) -> Result<PathBuf> {
+    if settings.integrator != IntegratorKind::Bdpt {
+        return Err(Error::Usage(format!(
+            "--bdpt-strategies: the strategies are bidirectional path tracing's; the integrator is {} \
+             (add --integrator bdpt)",
+            settings.integrator.name()
+        )));
+    }
+    if part || images > 1 {
+        return Err(Error::Usage(
+            "--bdpt-strategies: the strategy images are of one whole render (no --pass-range, no photon-count \
+             sequence)"
+                .into(),
+        ));
+    }
+    let parent = match dir.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if dir.exists() {
+        if !dir.is_dir() {
+            return Err(Error::Output { path: dir.to_path_buf(), msg: "is not a folder".into() });
+        }
+        check_writable(&dir.join("strategies.png"))?;
+    } else if !parent.is_dir() {
+        return Err(Error::Output { path: dir.to_path_buf(), msg: "its parent folder does not exist".into() });
+    } else {
+        check_creatable(&parent.join(".photon-render-probe"))?;
+    }
+    Ok(dir.to_path_buf())
+}
+
+/// Write each strategy film of `films` as DIR/s{S}-t{T}.exr and all of
+/// them as DIR/strategies.png, a row per path depth.
+fn write_strategies(dir: &Path, films: &StrategyFilms, exposure: f32) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::Output { path: dir.to_path_buf(), msg: e.to_string() })?;
+    let images = films.films.iter().map(Film::resolve).collect::<Result<Vec<_>>>()?;
+    let mut rows: Vec<Vec<(&Image, String)>> = vec![Vec::new(); films.depth as usize + 1];
+    for (k, image) in images.iter().enumerate() {
+        let (s, t) = strategy_of(k);
+        imagefile::write(image, &dir.join(format!("s{s}-t{t}.exr")), exposure)?;
+        rows[s + t - 2].push((image, format!("s{s},t{t}")));
+    }
+    write_rows(&dir.join("strategies.png"), &rows, exposure)
 }
 
 fn is_exr(path: &Path) -> bool {
@@ -340,6 +400,9 @@ fn render_progressively(job: &Job, integrator: &Integrator, progress: &dyn Progr
     };
     let start = Instant::now();
     let mut run = Progressive::new(scene, integrator)?;
+    if let Some((_, depth)) = &plan.strategies {
+        run = run.with_strategies(*depth)?;
+    }
     progress.begin(Stage::Image, tile_count(scene) * u64::from(passes.len()));
     let mut last = passes.start;
     let total = passes.len();
@@ -384,6 +447,9 @@ fn render_progressively(job: &Job, integrator: &Integrator, progress: &dyn Progr
     progress.end();
     if let Some(log) = &log {
         log.finish()?;
+    }
+    if let (Some((dir, _)), Some(films)) = (&plan.strategies, run.strategies()) {
+        write_strategies(dir, films, scene.image.exposure)?;
     }
     if let Some(set) = plan.part {
         // Stopped early, the part holds the passes up to the last one done.

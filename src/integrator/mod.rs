@@ -8,6 +8,7 @@
 //! gather ([`photon`]) share next-event estimation ([`direct`]), Russian
 //! roulette, the camera samples and the ray counters, which live here.
 
+pub mod bdpt;
 pub mod direct;
 pub mod gather;
 pub mod irradiance_cache;
@@ -21,10 +22,11 @@ pub use direct::{Prev, ScatterVertex, direct_light, emission_found, emission_wei
 
 use crate::color::Rgb;
 use crate::error::{Error, Result};
-use crate::math::{Ray, Vec2};
+use crate::math::{Ray, Vec2, Vec3};
+use crate::medium::SpectralMis;
 use crate::sampler::Sampler;
 use crate::sampling::Pass;
-use crate::scene::Scene;
+use crate::scene::{Hit, Passed, Scene};
 use crate::settings::{IntegratorKind, Sampling, Settings};
 
 /// A long step of a render, for progress reports.
@@ -58,6 +60,9 @@ impl Progress for Quiet {}
 pub struct Scratch {
     /// The photon gather's buffers.
     pub photon: gather::Scratch,
+    /// The bidirectional path tracer's subpaths, splats and strategy
+    /// records.
+    pub bdpt: bdpt::Scratch,
 }
 
 /// An integrator and its settings.
@@ -71,6 +76,8 @@ pub enum Integrator {
     Sppm(sppm::SppmIntegrator),
     /// The light tracer.
     Light(light::LightTracer),
+    /// Bidirectional path tracing.
+    Bdpt(bdpt::Bdpt),
 }
 
 impl Integrator {
@@ -88,6 +95,7 @@ impl Integrator {
             IntegratorKind::Photon => Ok(Integrator::Photon(Box::new(photon::PhotonIntegrator::new(settings)))),
             IntegratorKind::Sppm => Ok(Integrator::Sppm(sppm::SppmIntegrator::new(scene, settings)?)),
             IntegratorKind::Light => Ok(Integrator::Light(light::LightTracer::new(scene, settings)?)),
+            IntegratorKind::Bdpt => Ok(Integrator::Bdpt(bdpt::Bdpt::new(scene, settings)?)),
         }
     }
 
@@ -99,6 +107,7 @@ impl Integrator {
             Integrator::Photon(p) => p.settings(),
             Integrator::Sppm(s) => &s.settings,
             Integrator::Light(l) => &l.settings,
+            Integrator::Bdpt(b) => &b.settings,
         }
     }
 
@@ -111,7 +120,7 @@ impl Integrator {
     pub fn prepare(&mut self, scene: &Scene, progress: &dyn Progress) -> Result<f64> {
         let start = std::time::Instant::now();
         match self {
-            Integrator::Path(_) | Integrator::Sppm(_) | Integrator::Light(_) => {}
+            Integrator::Path(_) | Integrator::Sppm(_) | Integrator::Light(_) | Integrator::Bdpt(_) => {}
             Integrator::Photon(p) => p.prepare(scene, progress)?,
         }
         Ok(start.elapsed().as_secs_f64())
@@ -125,19 +134,31 @@ impl Integrator {
         self.settings().sampling.spp
     }
 
-    /// What renders pass `index`: the integrator itself, or, for
-    /// progressive photon mapping, the pass's own photons (traced here).
+    /// What pass `index` is: camera samples, rendered by the integrator
+    /// itself or, for progressive photon mapping, with the pass's own
+    /// photons (traced here); or, for the light tracer, light paths.
     ///
     /// # Errors
     /// A pass's photon map cannot be built.
-    pub fn begin_pass(&self, scene: &Scene, index: u32) -> Result<PassIntegrator<'_>> {
-        Ok(match self {
-            Integrator::Path(p) => PassIntegrator::Path(p),
-            Integrator::Photon(p) => PassIntegrator::Photon(p),
-            Integrator::Sppm(s) => PassIntegrator::Sppm(Box::new(s.begin_pass(scene, index)?)),
-            Integrator::Light(l) => PassIntegrator::Light(l),
-        })
+    pub fn begin_pass(&self, scene: &Scene, index: u32) -> Result<PassWork<'_>> {
+        let camera = |p| Ok(PassWork::CameraSamples(p));
+        match self {
+            Integrator::Path(p) => camera(PassIntegrator::Path(p)),
+            Integrator::Photon(p) => camera(PassIntegrator::Photon(p)),
+            Integrator::Sppm(s) => camera(PassIntegrator::Sppm(Box::new(s.begin_pass(scene, index)?))),
+            Integrator::Bdpt(b) => camera(PassIntegrator::Bdpt(b)),
+            Integrator::Light(l) => Ok(PassWork::LightPaths(l)),
+        }
     }
+}
+
+/// The work of one pass.
+#[derive(Debug)]
+pub enum PassWork<'a> {
+    /// One camera sample per pixel.
+    CameraSamples(PassIntegrator<'a>),
+    /// One light path per pixel, splatted ([`light::LightTracer::pass`]).
+    LightPaths(&'a light::LightTracer),
 }
 
 /// What renders one pass's camera samples.
@@ -149,15 +170,15 @@ pub enum PassIntegrator<'a> {
     Photon(&'a photon::PhotonIntegrator),
     /// A pass of progressive photon mapping, with its photons.
     Sppm(Box<sppm::SppmPass>),
-    /// The light tracer, whose passes splat light paths instead of taking
-    /// camera samples ([`light::LightTracer::pass`]).
-    Light(&'a light::LightTracer),
+    /// The bidirectional path tracer, whose camera samples also splat.
+    Bdpt(&'a bdpt::Bdpt),
 }
 
 impl PassIntegrator<'_> {
     /// Radiance along camera ray `ray`, drawing from `sampler` (for
-    /// progressive photon mapping, under the global radius schedule; the
-    /// light tracer takes no camera samples: black).
+    /// progressive photon mapping, under the global radius schedule; for
+    /// bidirectional path tracing, what its light tracing splats goes to
+    /// `scratch.bdpt`).
     pub fn radiance(
         &self,
         scene: &Scene,
@@ -170,7 +191,7 @@ impl PassIntegrator<'_> {
             PassIntegrator::Path(p) => p.radiance(scene, ray, sampler, rays),
             PassIntegrator::Photon(p) => p.radiance(scene, ray, sampler, rays, &mut scratch.photon),
             PassIntegrator::Sppm(s) => s.radiance(scene, ray, sampler, rays, scratch),
-            PassIntegrator::Light(_) => Rgb::ZERO,
+            PassIntegrator::Bdpt(b) => b.radiance(scene, ray, sampler, rays, &mut scratch.bdpt),
         }
     }
 }
@@ -210,6 +231,48 @@ impl std::ops::AddAssign for RayCount {
     fn add_assign(&mut self, o: Self) {
         self.camera += o.camera;
         self.total += o.total;
+    }
+}
+
+/// Where a camera path's flight along a ray ends ([`fly`]).
+#[derive(Debug, Clone, Copy)]
+pub enum Flight {
+    /// At a surface that scatters.
+    Surface(Hit),
+    /// Out of the scene.
+    Escaped,
+    /// At a scattering at this point of this medium.
+    Scattered(Vec3, u32),
+    /// Absorbed in a medium (the throughput fell to zero).
+    Absorbed,
+}
+
+/// Follow a camera path's `ray` from `medium` through null boundaries,
+/// sampling a free flight along each medium stretch (one channel per path
+/// draws it, weighted by `spectral`'s MIS; the draws come from streams of
+/// `sampler`), with `beta` taking each stretch's weight.
+pub fn fly(
+    scene: &Scene,
+    ray: Ray,
+    medium: Option<u32>,
+    spectral: &mut SpectralMis,
+    beta: &mut Rgb,
+    sampler: &mut Sampler,
+) -> Flight {
+    let mut scattered_at = None;
+    let passed = scene.pass(ray, medium, |r, end, m| {
+        let f = scene.media[m as usize].sample_distance(r, end, spectral.channel, &mut sampler.stream());
+        *beta *= spectral.weigh(&f);
+        if f.scattered {
+            scattered_at = Some((r.at(f.t), m));
+        }
+        !f.scattered && *beta != Rgb::ZERO
+    });
+    match (passed, scattered_at) {
+        (Passed::Surface(hit), _) => Flight::Surface(hit),
+        (Passed::Escaped, _) => Flight::Escaped,
+        (Passed::Stopped, Some((p, m))) => Flight::Scattered(p, m),
+        (Passed::Stopped, None) => Flight::Absorbed,
     }
 }
 

@@ -16,13 +16,13 @@
 //! by ratio tracking through grids), a phase-sampled continuation, and the
 //! same MIS weights. Null boundaries are passed without counting as events.
 
-use super::{Prev, RayCount, ScatterVertex, direct_light, emission_found, roulette};
+use super::{Flight, Prev, RayCount, ScatterVertex, direct_light, emission_found, fly, roulette};
 use crate::color::Rgb;
 use crate::material::Transport;
 use crate::math::Ray;
 use crate::medium::SpectralMis;
 use crate::sampler::Sampler;
-use crate::scene::{Passed, Scene, spawn};
+use crate::scene::{Scene, spawn};
 use crate::settings::Settings;
 
 /// The path tracer and its settings.
@@ -54,21 +54,11 @@ fn radiance(scene: &Scene, settings: &Settings, mut ray: Ray, sampler: &mut Samp
     let mut spectral = SpectralMis::new(if scene.media.is_empty() { 0.0 } else { sampler.get_1d() });
     loop {
         rays.total += 1;
-        let mut scattered_at = None;
-        let passed = scene.pass(ray, medium, |r, end, m| {
-            let f = scene.media[m as usize].sample_distance(r, end, spectral.channel, &mut sampler.stream());
-            beta *= spectral.weigh(&f);
-            if f.scattered {
-                scattered_at = Some((r.at(f.t), m));
-            }
-            !f.scattered && beta != Rgb::ZERO
-        });
-        let found = match passed {
-            Passed::Surface(hit) => Some(hit),
-            Passed::Escaped => None,
-            Passed::Stopped => {
-                // Scattered in a medium (or absorbed there: the path ends).
-                let Some((p, m)) = scattered_at else { break };
+        let found = match fly(scene, ray, medium, &mut spectral, &mut beta, sampler) {
+            Flight::Surface(hit) => Some(hit),
+            Flight::Escaped => None,
+            Flight::Absorbed => break,
+            Flight::Scattered(p, m) => {
                 if depth == settings.max_depth {
                     break;
                 }

@@ -14,9 +14,12 @@ pub use show::{show_cache, show_photons};
 
 use crate::color::Rgb;
 use crate::error::Result;
-use crate::film::{Film, FilmTile};
+use crate::film::{Film, FilmTile, Splats};
+use crate::integrator::bdpt::StrategyTiles;
 use crate::integrator::sppm::SppmPass;
-use crate::integrator::{Integrator, PassIntegrator, Progress, Quiet, RayCount, Scratch, Stage, camera_sample};
+use crate::integrator::{
+    Integrator, PassIntegrator, PassWork, Progress, Quiet, RayCount, Scratch, Stage, camera_sample,
+};
 use crate::math::Ray;
 use crate::raster::Image;
 use crate::sampler::Sampler;
@@ -132,6 +135,19 @@ pub struct Progressive<'a> {
     stats: RenderStats,
     passes: u32,
     start: Instant,
+    /// Bidirectional path tracing's strategy images, when asked for.
+    strategies: Option<StrategyFilms>,
+}
+
+/// The strategy images of a bidirectional render: one film per strategy
+/// (s, t) of path depth up to `depth`, in the order of
+/// [`crate::integrator::bdpt::strategy_index`].
+#[derive(Debug)]
+pub struct StrategyFilms {
+    /// Deepest path recorded.
+    pub depth: u32,
+    /// The films.
+    pub films: Vec<Film>,
 }
 
 /// One pixel's statistics under the per-pixel radius schedule (see
@@ -174,7 +190,31 @@ impl<'a> Progressive<'a> {
             stats: RenderStats::default(),
             passes: 0,
             start: Instant::now(),
+            strategies: None,
         })
+    }
+
+    /// The same, recording bidirectional path tracing's strategies (s, t)
+    /// of path depths up to `depth`, each in a film of its own (see
+    /// [`Self::strategies`]). Other integrators record none.
+    ///
+    /// # Errors
+    /// The films cannot be allocated.
+    pub fn with_strategies(mut self, depth: u32) -> Result<Self> {
+        if matches!(self.integrator, Integrator::Bdpt(_)) {
+            let (w, h) = (self.scene.image.width, self.scene.image.height);
+            let films = (0..crate::integrator::bdpt::strategy_count(depth))
+                .map(|_| Film::new(w, h))
+                .collect::<Result<Vec<_>>>()?;
+            self.strategies = Some(StrategyFilms { depth, films });
+        }
+        Ok(self)
+    }
+
+    /// The strategy films, if recorded.
+    #[must_use]
+    pub fn strategies(&self) -> Option<&StrategyFilms> {
+        self.strategies.as_ref()
     }
 
     /// Render pass `index`: camera sample `index` of every pixel (and its
@@ -183,13 +223,17 @@ impl<'a> Progressive<'a> {
     /// # Errors
     /// A pass's photons cannot be stored.
     pub fn pass(&mut self, index: u32, progress: &dyn Progress) -> Result<()> {
-        let pass = self.integrator.begin_pass(self.scene, index)?;
-        let stats = match (&pass, &mut self.pixels) {
-            (PassIntegrator::Light(light), _) => {
+        let pass = match self.integrator.begin_pass(self.scene, index)? {
+            PassWork::CameraSamples(pass) => pass,
+            PassWork::LightPaths(light) => {
                 let rays = light.pass(self.scene, index, &mut self.film);
                 progress.advance(tile_count(self.scene));
-                RenderStats { rays, dropped_samples: 0 }
+                self.stats += RenderStats { rays, dropped_samples: 0 };
+                self.passes += 1;
+                return Ok(());
             }
+        };
+        let stats = match (&pass, &mut self.pixels) {
             (PassIntegrator::Sppm(sppm), Some(pixels)) => {
                 per_pixel_pass(self.scene, self.integrator, sppm, index, pixels, &mut self.film, progress)
             }
@@ -198,13 +242,21 @@ impl<'a> Progressive<'a> {
                     self.scene,
                     self.integrator,
                     index,
-                    &mut self.film,
+                    (&mut self.film, self.strategies.as_mut()),
                     progress,
                     &|ray, sampler, rays, scratch, _| (pass.radiance(self.scene, ray, sampler, rays, scratch), None),
                 )
                 .0
             }
         };
+        if matches!(pass, PassIntegrator::Bdpt(_)) {
+            // One light subpath per camera sample.
+            let paths = u64::from(self.scene.image.width) * u64::from(self.scene.image.height);
+            self.film.add_light_paths(paths);
+            for f in self.strategies.iter_mut().flat_map(|s| s.films.iter_mut()) {
+                f.add_light_paths(paths);
+            }
+        }
         self.stats += stats;
         self.passes += 1;
         Ok(())
@@ -271,26 +323,31 @@ type SampleFn<'a> = dyn Fn(Ray, &mut Sampler, &mut RayCount, &mut Scratch, (u32,
 
 /// One pass of camera samples (sample index `index` of every pixel) in
 /// parallel tiles, each sample's value from `sample`, added to `film` in
-/// tile order; `progress.advance(1)` after each tile. Returns the
-/// counters and, per pixel in tile order, what the samples gathered.
+/// tile order with what the samples splatted (and, if recorded, each
+/// bidirectional strategy's share to its film); `progress.advance(1)`
+/// after each tile. Returns the counters and, per pixel in tile order,
+/// what the samples gathered.
 fn render_pass(
     scene: &Scene,
     integrator: &Integrator,
     index: u32,
-    film: &mut Film,
+    (film, strategies): (&mut Film, Option<&mut StrategyFilms>),
     progress: &dyn Progress,
     sample: &SampleFn<'_>,
 ) -> (RenderStats, Gathers) {
     let (w, h) = (scene.image.width, scene.image.height);
     let sampling = integrator.settings().sampling;
     let (tx, ty) = (w.div_ceil(TILE), h.div_ceil(TILE));
-    let tiles: Vec<(FilmTile, RenderStats, Gathers)> = (0..tx * ty)
+    let depth = strategies.as_ref().map(|s| s.depth);
+    let tiles: Vec<(FilmTile, RenderStats, Gathers, Splats, Option<StrategyTiles>)> = (0..tx * ty)
         .into_par_iter()
         .map(|t| {
             let (x0, y0) = ((t % tx) * TILE, (t / tx) * TILE);
-            let mut tile = FilmTile::new(x0, y0, (x0 + TILE).min(w), (y0 + TILE).min(h));
+            let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
+            let mut tile = FilmTile::new(x0, y0, x1, y1);
             let mut stats = RenderStats::default();
             let mut scratch = Scratch::default();
+            scratch.bdpt.strategies = depth.map(|d| StrategyTiles::new(d, (x0, y0, x1, y1)));
             let mut gathered = Vec::new();
             for (x, y) in tile.pixels() {
                 let (mut sampler, ray) = camera_sample(scene, &sampling, x, y, index);
@@ -304,15 +361,27 @@ fn render_pass(
                 if g.is_some() {
                     gathered.push(((x, y), g));
                 }
+                if let Some(record) = &mut scratch.bdpt.strategies {
+                    record.finish_sample(x, y);
+                }
             }
             progress.advance(1);
-            (tile, stats, gathered)
+            // Only what goes to the films is kept past the tile.
+            (tile, stats, gathered, std::mem::take(&mut scratch.bdpt.splats), scratch.bdpt.strategies.take())
         })
         .collect();
     let mut stats = RenderStats::default();
     let mut gathered = Vec::new();
-    for (tile, s, g) in tiles {
+    let mut strategies = strategies;
+    for (tile, s, g, splats, record) in tiles {
         film.add_tile(&tile);
+        film.add_splats(&splats);
+        if let (Some(films), Some(record)) = (strategies.as_deref_mut(), &record) {
+            for (f, (t, sp)) in films.films.iter_mut().zip(record.tiles.iter().zip(&record.splats)) {
+                f.add_tile(t);
+                f.add_splats(sp);
+            }
+        }
         stats += s;
         gathered.extend(g);
     }
@@ -335,7 +404,7 @@ fn per_pixel_pass(
     let width = scene.image.width as usize;
     let radii: &[PixelStats] = pixels;
     let (stats, gathered) =
-        render_pass(scene, integrator, index, film, progress, &|ray, sampler, rays, scratch, (x, y)| {
+        render_pass(scene, integrator, index, (film, None), progress, &|ray, sampler, rays, scratch, (x, y)| {
             let v = pass.visible(scene, ray, sampler, rays);
             let Some(g) = v.point else { return (v.l, None) };
             let r = match radii[y as usize * width + x as usize].r {

@@ -118,8 +118,9 @@ pub(super) fn render_settings(ctx: &Ctx, r: &RenderDesc) -> Result<RenderParts> 
             ("path", IntegratorKind::Path),
             ("sppm", IntegratorKind::Sppm),
             ("light", IntegratorKind::Light),
+            ("bdpt", IntegratorKind::Bdpt),
         ],
-        &["bdpt", "radiosity"],
+        &["radiosity"],
     )?;
     if r.width == 0 {
         return Err(ctx.err(&at("width"), "must be at least 1"));

@@ -129,3 +129,25 @@ albedo = [{rho}, {rho}, {rho}]
 {faces}"#
     ))
 }
+
+/// Two-sided 1e-6 quantile of Student's t with 15 degrees of freedom (by
+/// numerical integration of its density): the tolerance, in standard
+/// errors, of a mean of 16 independent renders.
+pub const T15: f64 = 7.9;
+
+/// The mean over an image's pixels of their second channel.
+pub fn mean_y(image: &Image) -> f64 {
+    image.pixels.iter().map(|p| f64::from(p.y)).sum::<f64>() / image.pixels.len() as f64
+}
+
+/// The means of 16 independent renders (`render_seed` of seeds 0 to 15)
+/// against `exact`, within [`T15`] standard errors; the standard error
+/// must also be under 2 % of `exact`, small enough for the check to mean
+/// something.
+pub fn check_mean(what: &str, exact: f64, render_seed: impl Fn(u64) -> Image) {
+    let means: Vec<f64> = (0..16).map(|seed| mean_y(&render_seed(seed))).collect();
+    let (mean, std) = mean_std(&means);
+    let se = std / 4.0;
+    assert!((mean - exact).abs() < T15 * se, "{what}: {mean} +- {se}, expected {exact}");
+    assert!(se > 0.0 && se < 0.02 * exact, "{what}: standard error {se}");
+}

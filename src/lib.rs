@@ -27,6 +27,7 @@ pub mod metrics;
 pub mod photon;
 pub mod pixel_filter;
 pub mod plot;
+pub mod radiosity;
 pub mod raster;
 pub mod render;
 pub mod report;

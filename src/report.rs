@@ -42,6 +42,26 @@ pub struct ImageReport {
     pub photons: PhotonMaps,
     /// Subsurface sample points (zero without translucent materials).
     pub subsurface: SubsurfaceReport,
+    /// The radiosity solve (zeros for other integrators).
+    pub radiosity: RadiosityReport,
+}
+
+/// What a radiosity solve did.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct RadiosityReport {
+    /// Faces (two per patch, one per side).
+    pub faces: u64,
+    /// Faces shot.
+    pub shots: u64,
+    /// Shadow rays cast by the solve.
+    pub rays: u64,
+    /// Unshot power left, over the power emitted.
+    pub unshot_fraction: f64,
+    /// Seconds solving (0 for a loaded solution).
+    pub seconds: f64,
+    /// What the solution leaves out: light that reaches diffuse surfaces
+    /// through mirrors or glass (empty when the scene has neither).
+    pub missing: String,
 }
 
 /// The Jensen–Buhler sample points of every translucent material.

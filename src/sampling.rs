@@ -37,6 +37,8 @@ pub enum Pass {
     VolumeDirectPhotons = 9,
     /// The light tracer's light paths.
     LightPaths = 10,
+    /// The radiosity solve's shadow rays.
+    Radiosity = 11,
 }
 
 /// SplitMix64 finaliser: a bijective, well-mixing hash of a 64-bit word.

@@ -25,6 +25,8 @@ pub enum IntegratorKind {
     Light,
     /// Bidirectional path tracing.
     Bdpt,
+    /// Progressive radiosity on patches.
+    Radiosity,
 }
 
 impl IntegratorKind {
@@ -37,6 +39,7 @@ impl IntegratorKind {
             IntegratorKind::Sppm => "sppm",
             IntegratorKind::Light => "light",
             IntegratorKind::Bdpt => "bdpt",
+            IntegratorKind::Radiosity => "radiosity",
         }
     }
 }
@@ -80,6 +83,25 @@ pub struct Settings {
     pub photons: PhotonSettings,
     /// Progressive photon mapping's parameters.
     pub sppm: SppmSettings,
+    /// Radiosity's parameters.
+    pub radiosity: RadiositySettings,
+}
+
+/// `[radiosity]` after validation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RadiositySettings {
+    /// Widest patch (scene units).
+    pub patch_size: f32,
+    /// Most faces shot.
+    pub max_shots: u64,
+    /// The solve stops when the unshot power falls to this fraction of
+    /// the power emitted.
+    pub threshold: f64,
+    /// Shadow rays per form factor (visibility), and per face toward the
+    /// background.
+    pub samples: u32,
+    /// Seed of the solve's random streams (`[render] seed`).
+    pub seed: u64,
 }
 
 impl Settings {

@@ -172,12 +172,16 @@ fn image_too_large() {
 #[test]
 fn unknown_and_unsupported_integrators() {
     rejects(&replace("integrator = \"path\"", "integrator = \"magic\""), &[], &[], &["bad.toml:2:14", "magic"]);
-    rejects(
-        &replace("integrator = \"path\"", "integrator = \"radiosity\""),
-        &[],
-        &[],
-        &["bad.toml:2:14", "not supported yet"],
+    // Radiosity refuses, by name and place, a material it cannot solve,
+    // and its own flags belong to it alone.
+    let glossy = replace("integrator = \"path\"", "integrator = \"radiosity\"").replacen(
+        "type = \"diffuse\"",
+        "type = \"cook-torrance\"\nroughness = 0.3",
+        1,
     );
+    rejects(&glossy, &[], &[], &["bad.toml:", "materials.m.type", "cook-torrance"]);
+    rejects(GOOD, &[], &["--show-patches"], &["--show-patches", "radiosity"]);
+    rejects(GOOD, &[], &["--integrator", "radiosity", "--load-solution", "none.radiosity"], &["none.radiosity"]);
     rejects(GOOD, &[], &["--integrator", "magic"], &["magic"]);
 }
 
@@ -372,6 +376,27 @@ fn bdpt_strategies_write_an_image_each_and_a_sheet() {
     // folder that cannot be made.
     rejects(GOOD, &[], &["--bdpt-strategies", "st"], &["--bdpt-strategies", "bdpt"]);
     rejects(GOOD, &[], &["--integrator", "bdpt", "--bdpt-strategies", "no/such/st"], &["no/such/st"]);
+}
+
+#[test]
+fn radiosity_solutions_are_saved_and_rendered_again() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("good.toml"), GOOD).unwrap();
+    let base = ["good.toml", "--integrator", "radiosity", "--width", "16", "--height", "12", "--spp", "1", "--quiet"];
+    let r = run(
+        dir.path(),
+        &[&base[..], &["--save-solution", "s.radiosity", "-o", "a.exr", "--report", "r.json"]].concat(),
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("r.json")).unwrap()).unwrap();
+    assert!(v["images"][0]["radiosity"]["faces"].as_u64().unwrap() > 0);
+    assert!(v["images"][0]["radiosity"]["shots"].as_u64().unwrap() > 0);
+    let r = run(dir.path(), &[&base[..], &["--load-solution", "s.radiosity", "-o", "b.exr"]].concat());
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let read = |name: &str| photon_render::imagefile::read(&dir.path().join(name)).unwrap();
+    assert_eq!(read("a.exr"), read("b.exr"));
+    let r = run(dir.path(), &[&base[..], &["--show-patches", "-o", "p.png"]].concat());
+    assert_eq!(r.code, 0, "{}", r.stderr);
 }
 
 #[test]

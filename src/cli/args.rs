@@ -59,14 +59,24 @@ pub struct Cli {
     /// The deepest path --bdpt-strategies shows (default 5).
     #[arg(long, value_name = "D", requires = "bdpt_strategies", value_parser = clap::value_parser!(u32).range(0..=12))]
     pub strategy_depth: Option<u32>,
+    /// With integrator radiosity: write the solution to FILE after solving.
+    #[arg(long, value_name = "FILE")]
+    pub save_solution: Option<PathBuf>,
+    /// With integrator radiosity: render from the solution in FILE (saved
+    /// for a scene differing at most in its camera and image settings) instead of solving.
+    #[arg(long, value_name = "FILE", conflicts_with = "save_solution")]
+    pub load_solution: Option<PathBuf>,
+    /// With integrator radiosity: draw the patches' edges over the solution.
+    #[arg(long)]
+    pub show_patches: bool,
     /// Image width in pixels.
     #[arg(long, value_name = "W", value_parser = clap::value_parser!(u32).range(1..))]
     pub width: Option<u32>,
     /// Image height in pixels.
     #[arg(long, value_name = "H", value_parser = clap::value_parser!(u32).range(1..))]
     pub height: Option<u32>,
-    /// Integrator: photon, path, sppm, light or bdpt.
-    #[arg(long, value_name = "NAME", value_parser = ["photon", "path", "sppm", "light", "bdpt"])]
+    /// Integrator: photon, path, sppm, light, bdpt or radiosity.
+    #[arg(long, value_name = "NAME", value_parser = ["photon", "path", "sppm", "light", "bdpt", "radiosity"])]
     pub integrator: Option<String>,
     /// Seed of every random stream.
     #[arg(long, value_name = "S")]

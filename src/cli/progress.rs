@@ -31,6 +31,7 @@ impl Progress for Bars {
         let what = match stage {
             Stage::Photons => "photons",
             Stage::Image => "rendering",
+            Stage::Shots => "radiosity shots",
         };
         let bar = progress_bar(len, &format!("{what} {}", self.label), self.quiet);
         self.with(|b| *b = Some(bar));

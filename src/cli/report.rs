@@ -5,7 +5,7 @@ use photon_render::integrator::Integrator;
 use photon_render::photon::PhotonMap;
 use photon_render::photon::volume::VolumeMap;
 use photon_render::render::Rendered;
-use photon_render::report::{ImageReport, MapReport, PhotonMaps, Rays, Seconds, SubsurfaceReport};
+use photon_render::report::{ImageReport, MapReport, PhotonMaps, RadiosityReport, Rays, Seconds, SubsurfaceReport};
 use photon_render::scene::Scene;
 use std::path::{Path, PathBuf};
 
@@ -40,9 +40,11 @@ pub fn image_report(scene: &Scene, integrator: &Integrator, rendered: &Rendered,
                 seconds: p.data.translucency.seconds,
             },
         ),
-        Integrator::Path(_) | Integrator::Sppm(_) | Integrator::Light(_) | Integrator::Bdpt(_) => {
-            (PhotonMaps::default(), SubsurfaceReport::default())
-        }
+        Integrator::Path(_)
+        | Integrator::Sppm(_)
+        | Integrator::Light(_)
+        | Integrator::Bdpt(_)
+        | Integrator::Radiosity(_) => (PhotonMaps::default(), SubsurfaceReport::default()),
     };
     ImageReport {
         scene: facts.scene_file.display().to_string(),
@@ -64,7 +66,33 @@ pub fn image_report(scene: &Scene, integrator: &Integrator, rendered: &Rendered,
         dropped_samples: rendered.stats.dropped_samples,
         photons,
         subsurface,
+        radiosity: radiosity_report(scene, integrator),
     }
+}
+
+/// The radiosity solve's figures, and what its solution leaves out.
+fn radiosity_report(scene: &Scene, integrator: &Integrator) -> RadiosityReport {
+    let Integrator::Radiosity(r) = integrator else { return RadiosityReport::default() };
+    let Some(s) = &r.solution else { return RadiosityReport::default() };
+    RadiosityReport {
+        faces: s.patches.faces.len() as u64,
+        shots: s.stats.shots,
+        rays: s.stats.rays,
+        unshot_fraction: s.stats.unshot_fraction,
+        seconds: s.stats.seconds,
+        missing: radiosity_missing(scene).unwrap_or_default(),
+    }
+}
+
+/// What a radiosity solution of `scene` leaves out, if anything: light
+/// through its mirrors and glass.
+pub fn radiosity_missing(scene: &Scene) -> Option<String> {
+    let delta = |s: &photon_render::scene::Shape| scene.materials[s.material as usize].is_delta();
+    scene.shapes.iter().any(delta).then(|| {
+        "light that reaches diffuse surfaces through mirrors or glass (caustics): the solution shoots diffuse to \
+         diffuse only"
+            .to_string()
+    })
 }
 
 fn map_report(map: &PhotonMap) -> MapReport {

@@ -201,8 +201,20 @@ fn render_one(cli: &Cli, job: &Job, mut settings: Settings, progress: &dyn Progr
         settings.photons.irradiance_cache = false;
     }
     let mut integrator = Integrator::new(scene, settings)?;
+    if let Integrator::Radiosity(r) = &mut integrator {
+        r.load_from.clone_from(&cli.load_solution);
+        r.show_patches = cli.show_patches;
+        if let Some(missing) = super::report::radiosity_missing(scene) {
+            eprintln!("photon-render: warning: the radiosity solution leaves out {missing}");
+        }
+    }
     if cli.show_photons.is_none() && !cli.show_cache {
         let prepare_seconds = integrator.prepare(scene, progress)?;
+        if let (Integrator::Radiosity(r), Some(path)) = (&integrator, &cli.save_solution)
+            && let Some(solution) = &r.solution
+        {
+            solution.save(path)?;
+        }
         let mut rendered = render_progressively(job, &integrator, progress)?;
         rendered.prepare_seconds = prepare_seconds;
         return Ok((rendered, integrator));
@@ -313,6 +325,18 @@ impl Plan {
             }
             None => None,
         };
+        if (cli.save_solution.is_some() || cli.load_solution.is_some() || cli.show_patches)
+            && settings.integrator != IntegratorKind::Radiosity
+        {
+            return Err(Error::Usage(format!(
+                "--save-solution, --load-solution and --show-patches are the radiosity integrator's; the integrator \
+                 is {} (add --integrator radiosity)",
+                settings.integrator.name()
+            )));
+        }
+        if let Some(path) = &cli.save_solution {
+            check_creatable(path)?;
+        }
         let strategies = match &cli.bdpt_strategies {
             Some(dir) => {
                 Some((strategy_folder(dir, settings, part.is_some(), runs.len())?, cli.strategy_depth.unwrap_or(5)))

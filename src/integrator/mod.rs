@@ -15,6 +15,7 @@ pub mod irradiance_cache;
 pub mod light;
 pub mod path;
 pub mod photon;
+pub mod radiosity;
 pub mod sppm;
 pub mod volume;
 
@@ -36,6 +37,8 @@ pub enum Stage {
     Photons,
     /// Rendering the image (counted in tiles).
     Image,
+    /// Shooting radiosity (counted in faces shot).
+    Shots,
 }
 
 /// Who hears of a render's progress (a progress bar, or no one). Called
@@ -78,6 +81,8 @@ pub enum Integrator {
     Light(light::LightTracer),
     /// Bidirectional path tracing.
     Bdpt(bdpt::Bdpt),
+    /// Radiosity.
+    Radiosity(Box<radiosity::RadiosityIntegrator>),
 }
 
 impl Integrator {
@@ -96,6 +101,9 @@ impl Integrator {
             IntegratorKind::Sppm => Ok(Integrator::Sppm(sppm::SppmIntegrator::new(scene, settings)?)),
             IntegratorKind::Light => Ok(Integrator::Light(light::LightTracer::new(scene, settings)?)),
             IntegratorKind::Bdpt => Ok(Integrator::Bdpt(bdpt::Bdpt::new(scene, settings)?)),
+            IntegratorKind::Radiosity => {
+                Ok(Integrator::Radiosity(Box::new(radiosity::RadiosityIntegrator::new(scene, settings)?)))
+            }
         }
     }
 
@@ -108,6 +116,7 @@ impl Integrator {
             Integrator::Sppm(s) => &s.settings,
             Integrator::Light(l) => &l.settings,
             Integrator::Bdpt(b) => &b.settings,
+            Integrator::Radiosity(r) => &r.settings,
         }
     }
 
@@ -122,6 +131,7 @@ impl Integrator {
         match self {
             Integrator::Path(_) | Integrator::Sppm(_) | Integrator::Light(_) | Integrator::Bdpt(_) => {}
             Integrator::Photon(p) => p.prepare(scene, progress)?,
+            Integrator::Radiosity(r) => r.prepare(scene, progress)?,
         }
         Ok(start.elapsed().as_secs_f64())
     }
@@ -147,6 +157,7 @@ impl Integrator {
             Integrator::Photon(p) => camera(PassIntegrator::Photon(p)),
             Integrator::Sppm(s) => camera(PassIntegrator::Sppm(Box::new(s.begin_pass(scene, index)?))),
             Integrator::Bdpt(b) => camera(PassIntegrator::Bdpt(b)),
+            Integrator::Radiosity(r) => camera(PassIntegrator::Radiosity(r)),
             Integrator::Light(l) => Ok(PassWork::LightPaths(l)),
         }
     }
@@ -172,6 +183,8 @@ pub enum PassIntegrator<'a> {
     Sppm(Box<sppm::SppmPass>),
     /// The bidirectional path tracer, whose camera samples also splat.
     Bdpt(&'a bdpt::Bdpt),
+    /// Radiosity's solution, displayed.
+    Radiosity(&'a radiosity::RadiosityIntegrator),
 }
 
 impl PassIntegrator<'_> {
@@ -192,6 +205,7 @@ impl PassIntegrator<'_> {
             PassIntegrator::Photon(p) => p.radiance(scene, ray, sampler, rays, &mut scratch.photon),
             PassIntegrator::Sppm(s) => s.radiance(scene, ray, sampler, rays, scratch),
             PassIntegrator::Bdpt(b) => b.radiance(scene, ray, sampler, rays, &mut scratch.bdpt),
+            PassIntegrator::Radiosity(r) => r.radiance(scene, ray, sampler, rays),
         }
     }
 }

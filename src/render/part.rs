@@ -55,7 +55,7 @@ impl PartInfo {
         let photons = match settings.integrator {
             IntegratorKind::Sppm => settings.sppm.photons_per_pass * u64::from(passes.len()),
             IntegratorKind::Photon => settings.photons.global + settings.photons.caustic,
-            IntegratorKind::Path | IntegratorKind::Light | IntegratorKind::Bdpt => 0,
+            IntegratorKind::Path | IntegratorKind::Light | IntegratorKind::Bdpt | IntegratorKind::Radiosity => 0,
         };
         PartInfo {
             scene_hash,

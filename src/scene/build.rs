@@ -9,7 +9,9 @@
 
 use super::desc::{CameraDesc, LightDesc, MaterialDesc, MediumDesc, RotateDesc, ScaleDesc, SceneDesc, ShapeDesc, V3};
 use super::obj::load_obj;
-use super::settings::{Overrides, apply_overrides, photon_settings, render_settings, sppm_settings};
+use super::settings::{
+    Overrides, apply_overrides, photon_settings, radiosity_settings, render_settings, sppm_settings,
+};
 use super::validate::{Ctx, Key, locate, refine_unknown_key};
 use super::{Scene, Shape};
 use crate::accel::Accel;
@@ -216,12 +218,14 @@ fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Loaded> {
     };
     scene.place_media();
     let sppm = sppm_settings(ctx, &desc.sppm, scene.bounds)?;
+    let radiosity = radiosity_settings(ctx, &desc.radiosity, scene.bounds, render.sampling.seed)?;
     let settings = Settings {
         integrator: render.integrator,
         sampling: render.sampling,
         max_depth: render.max_depth,
         photons,
         sppm,
+        radiosity,
     };
     Ok(Loaded { scene, settings, source_hash: 0 })
 }

@@ -26,6 +26,9 @@ pub struct SceneDesc {
     /// `[sppm]`.
     #[serde(default)]
     pub sppm: SppmDesc,
+    /// `[radiosity]`.
+    #[serde(default)]
+    pub radiosity: RadiosityDesc,
     /// `[materials.NAME]`.
     #[serde(default)]
     pub materials: BTreeMap<String, MaterialDesc>,
@@ -239,6 +242,26 @@ impl Default for SppmDesc {
             initial_volume_radius: None,
             radius_schedule: "global".into(),
         }
+    }
+}
+
+/// `[radiosity]`: the radiosity solve's settings.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RadiosityDesc {
+    /// Widest patch (default: a sixteenth of the bounding-box diagonal).
+    pub patch_size: Option<f32>,
+    /// Most faces shot.
+    pub max_shots: u64,
+    /// Unshot power, as a fraction of the emitted power, that ends the solve.
+    pub threshold: f64,
+    /// Shadow rays per form factor.
+    pub samples: u32,
+}
+
+impl Default for RadiosityDesc {
+    fn default() -> Self {
+        RadiosityDesc { patch_size: None, max_shots: 100_000, threshold: 0.01, samples: 16 }
     }
 }
 

@@ -3,15 +3,15 @@
 //! [`crate::settings::Settings`] its integrator takes, with the command line's overrides
 //! applied first (an error about an overridden value names the flag).
 
-use super::desc::{MaxDepthDesc, PhotonsDesc, RenderDesc, SceneDesc, SppmDesc};
+use super::desc::{MaxDepthDesc, PhotonsDesc, RadiosityDesc, RenderDesc, SceneDesc, SppmDesc};
 use super::validate::{Ctx, Key};
 use crate::error::Result;
 use crate::math::Vec3;
 use crate::pixel_filter::PixelFilter;
 use crate::sampler::SamplerKind;
 use crate::settings::{
-    Filter, Gather, ImageSettings, IntegratorKind, PhotonSettings, RadiusSchedule, Sampling, SppmSettings,
-    UNLIMITED_DEPTH, VolumeEstimate,
+    Filter, Gather, ImageSettings, IntegratorKind, PhotonSettings, RadiositySettings, RadiusSchedule, Sampling,
+    SppmSettings, UNLIMITED_DEPTH, VolumeEstimate,
 };
 use std::collections::BTreeSet;
 
@@ -119,8 +119,9 @@ pub(super) fn render_settings(ctx: &Ctx, r: &RenderDesc) -> Result<RenderParts> 
             ("sppm", IntegratorKind::Sppm),
             ("light", IntegratorKind::Light),
             ("bdpt", IntegratorKind::Bdpt),
+            ("radiosity", IntegratorKind::Radiosity),
         ],
-        &["radiosity"],
+        &[],
     )?;
     if r.width == 0 {
         return Err(ctx.err(&at("width"), "must be at least 1"));
@@ -244,6 +245,30 @@ pub(super) fn photon_settings(
         volume_estimate,
         volume_step,
     })
+}
+
+/// `[radiosity]`; `bounds` give the default patch size, `seed` the solve's.
+pub(super) fn radiosity_settings(
+    ctx: &Ctx,
+    r: &RadiosityDesc,
+    bounds: (Vec3, Vec3),
+    seed: u64,
+) -> Result<RadiositySettings> {
+    let at = |key| [Key::Name("radiosity"), Key::Name(key)];
+    let patch_size = match r.patch_size {
+        Some(s) => ctx.positive(&at("patch_size"), s)?,
+        None => ((bounds.1 - bounds.0).length() / 16.0).max(f32::MIN_POSITIVE),
+    };
+    if r.max_shots == 0 {
+        return Err(ctx.err(&at("max_shots"), "must be at least 1"));
+    }
+    if !(r.threshold >= 0.0 && r.threshold < 1.0) {
+        return Err(ctx.err(&at("threshold"), format!("must lie in [0, 1), not {}", r.threshold)));
+    }
+    if !(1..=4096).contains(&r.samples) {
+        return Err(ctx.err(&at("samples"), format!("must lie in 1 to 4096, not {}", r.samples)));
+    }
+    Ok(RadiositySettings { patch_size, max_shots: r.max_shots, threshold: r.threshold, samples: r.samples, seed })
 }
 
 /// `[sppm]`; `bounds` give the default volume radius.

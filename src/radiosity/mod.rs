@@ -1,0 +1,235 @@
+//! Radiosity (Goral et al. 1984; progressive refinement after Cohen,
+//! Chen, Wallace and Greenberg 1988) for the diffuse part of a scene:
+//! its surfaces cut into patches, each side of a patch a face with its
+//! own radiosity B, solved by shooting: the face with the most unshot
+//! power sends it to every face that sees it, by the form factor from
+//! each receiver's centre to the shooter (Lambert's closed form for a
+//! polygon, clipped to the receiver's hemisphere) times the fraction of
+//! shadow rays to stratified points of the shooter that arrive. Point,
+//! spot and directional lights and the background shoot once, first,
+//! into every face; emissive shapes start with their exitance (pi Le)
+//! unshot. The solution holds no camera: any view renders from it.
+//!
+//! Light that reaches diffuse surfaces through mirrors or glass (a
+//! caustic) is not in a radiosity solution: specular surfaces only block
+//! the shooting. They are ray-traced when the solution is displayed.
+
+pub mod form_factor;
+pub mod patches;
+
+pub use patches::{Face, Patches};
+
+use crate::color::{Rgb, luminance};
+use crate::error::{Error, Result};
+use crate::light::Light;
+use crate::math::Vec2;
+use crate::sampling::{Pass, Rng, cosine_hemisphere};
+use crate::scene::Scene;
+use crate::settings::RadiositySettings;
+use rayon::prelude::*;
+use std::path::Path;
+
+/// A solved (or partly solved) radiosity system.
+#[derive(Debug, Clone)]
+pub struct Solution {
+    /// The faces and where they lie.
+    pub patches: Patches,
+    /// Radiosity of each face (W / m^2 leaving it).
+    pub b: Vec<Rgb>,
+    /// Radiosity not yet shot, per face.
+    pub unshot: Vec<Rgb>,
+    /// What the solve did.
+    pub stats: SolveStats,
+}
+
+/// What a solve did, for the report.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SolveStats {
+    /// Faces shot.
+    pub shots: u64,
+    /// Shadow rays cast.
+    pub rays: u64,
+    /// Power emitted into the faces (W): the emitters' and what the lights
+    /// deliver to the faces.
+    pub emitted: f64,
+    /// Power absorbed by the faces so far (W).
+    pub absorbed: f64,
+    /// Unshot power left over emitted power.
+    pub unshot_fraction: f64,
+    /// Seconds solving.
+    pub seconds: f64,
+}
+
+impl Solution {
+    /// Solve `scene`'s radiosity under `settings`, calling `progress` with
+    /// the unshot fraction of the power after each shot.
+    ///
+    /// # Errors
+    /// The scene holds something radiosity cannot render (named).
+    pub fn solve(scene: &Scene, settings: &RadiositySettings, progress: &dyn Fn(f64)) -> Result<Self> {
+        let start = std::time::Instant::now();
+        let patches = Patches::build(scene, settings.patch_size)?;
+        let n = patches.faces.len();
+        let mut b: Vec<Rgb> = patches.faces.iter().map(|f| f.emission).collect();
+        let mut unshot = b.clone();
+        let mut stats = SolveStats::default();
+        for f in &patches.faces {
+            stats.emitted += f64::from(luminance(f.emission)) * f64::from(f.area);
+        }
+        // The lights that are not shapes shoot first, once.
+        for (li, light) in scene.lights.iter().enumerate() {
+            if matches!(light, Light::Area { .. }) {
+                continue;
+            }
+            let arriving: Vec<(Rgb, u64)> = (0..n)
+                .into_par_iter()
+                .map(|j| {
+                    let mut rng = Rng::new(settings.seed, Pass::Radiosity, j as u64, li as u64 + 1);
+                    irradiance_from(scene, light, &patches.faces[j], settings.samples, &mut rng)
+                })
+                .collect();
+            for (j, (e, rays)) in arriving.into_iter().enumerate() {
+                // A point light on a face's very centre has no finite irradiance there.
+                if !e.is_finite() {
+                    continue;
+                }
+                let f = &patches.faces[j];
+                let gained = f.rho * e;
+                b[j] += gained;
+                unshot[j] += gained;
+                stats.emitted += f64::from(luminance(e)) * f64::from(f.area);
+                stats.absorbed += f64::from(luminance(e - gained)) * f64::from(f.area);
+                stats.rays += rays;
+            }
+        }
+        let power = |j: usize, u: &[Rgb]| f64::from(luminance(u[j])) * f64::from(patches.faces[j].area);
+        while let Some(i) = (0..n).max_by(|&a, &c| power(a, &unshot).total_cmp(&power(c, &unshot))) {
+            let left: f64 = (0..n).map(|j| power(j, &unshot)).sum();
+            stats.unshot_fraction = if stats.emitted > 0.0 { left / stats.emitted } else { 0.0 };
+            if stats.shots >= settings.max_shots || stats.unshot_fraction <= settings.threshold || left <= 0.0 {
+                break;
+            }
+            let shot = std::mem::take(&mut unshot[i]);
+            let shooter = &patches.faces[i];
+            let received: Vec<(f32, u64)> = (0..n)
+                .into_par_iter()
+                .map(|j| {
+                    if j == i {
+                        return (0.0, 0);
+                    }
+                    let mut rng = Rng::new(settings.seed, Pass::Radiosity, j as u64, stats.shots.wrapping_add(1 << 32));
+                    form_factor::from_face(scene, &patches.faces[j], shooter, settings.samples, &mut rng)
+                })
+                .collect();
+            for (j, (ff, rays)) in received.into_iter().enumerate() {
+                stats.rays += rays;
+                if ff <= 0.0 {
+                    continue;
+                }
+                let f = &patches.faces[j];
+                let e = shot * ff;
+                let gained = f.rho * e;
+                b[j] += gained;
+                unshot[j] += gained;
+                stats.absorbed += f64::from(luminance(e - gained)) * f64::from(f.area);
+            }
+            stats.shots += 1;
+            progress(stats.unshot_fraction);
+        }
+        stats.seconds = start.elapsed().as_secs_f64();
+        Ok(Solution { patches, b, unshot, stats })
+    }
+
+    /// Radiance leaving face `face` toward the camera at parameters `st`
+    /// of its shape's grid: B / pi, interpolated between the centres of
+    /// the face's neighbours on the same shape and side.
+    #[must_use]
+    pub fn radiance(&self, face: usize, st: Vec2) -> Rgb {
+        self.patches.interpolate(&self.b, face, st) / std::f32::consts::PI
+    }
+
+    /// Write the solution to `path`: a header line with the faces'
+    /// fingerprint, then each face's radiosity as three little-endian f32.
+    ///
+    /// # Errors
+    /// The file cannot be written.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let mut bytes = format!(
+            "photon-render radiosity solution v1 faces {} fingerprint {:016x}\n",
+            self.b.len(),
+            self.patches.fingerprint
+        )
+        .into_bytes();
+        for v in &self.b {
+            for c in [v.x, v.y, v.z] {
+                bytes.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        crate::imagefile::write_atomically(path, &bytes)
+    }
+
+    /// Read a solution that [`Self::save`] wrote for `scene`'s surfaces
+    /// under `settings` (the camera may differ).
+    ///
+    /// # Errors
+    /// The file cannot be read, is not a solution, or was solved for other
+    /// surfaces or another patch size.
+    pub fn load(scene: &Scene, settings: &RadiositySettings, path: &Path) -> Result<Self> {
+        let bad = |msg: String| Error::Input { path: path.to_path_buf(), msg };
+        let bytes = std::fs::read(path).map_err(|e| bad(e.to_string()))?;
+        let end = bytes
+            .iter()
+            .position(|&c| c == b'\n')
+            .ok_or_else(|| bad("not a radiosity solution (no header line)".into()))?;
+        let header = std::str::from_utf8(&bytes[..end]).map_err(|_| bad("not a radiosity solution".into()))?;
+        let words: Vec<&str> = header.split(' ').collect();
+        let ["photon-render", "radiosity", "solution", "v1", "faces", faces, "fingerprint", print] = words[..] else {
+            return Err(bad(format!("not a radiosity solution of this version: {header:?}")));
+        };
+        let patches = Patches::build(scene, settings.patch_size)?;
+        let faces: usize = faces.parse().map_err(|_| bad(format!("bad face count {faces:?}")))?;
+        if faces != patches.faces.len() || print != format!("{:016x}", patches.fingerprint) {
+            return Err(bad(format!(
+                "solved for other surfaces or another patch_size ({faces} faces, fingerprint {print}; this scene has {} faces, fingerprint {:016x})",
+                patches.faces.len(),
+                patches.fingerprint
+            )));
+        }
+        let data = &bytes[end + 1..];
+        if data.len() != faces * 12 {
+            return Err(bad(format!("{} bytes of radiosity for {faces} faces (expected {})", data.len(), faces * 12)));
+        }
+        let f = |k: usize| f32::from_le_bytes([data[4 * k], data[4 * k + 1], data[4 * k + 2], data[4 * k + 3]]);
+        let b: Vec<Rgb> = (0..faces).map(|j| Rgb::new(f(3 * j), f(3 * j + 1), f(3 * j + 2))).collect();
+        if b.iter().any(|v| !v.is_finite() || v.min_element() < 0.0) {
+            return Err(bad("a radiosity that is negative or not finite".into()));
+        }
+        Ok(Solution { unshot: vec![Rgb::ZERO; faces], patches, b, stats: SolveStats::default() })
+    }
+}
+
+/// The irradiance `light` (a point, spot, directional light or the
+/// background) gives the centre of `face`, and the shadow rays it took
+/// (the background: `samples` cosine-weighted rays over the face's side).
+fn irradiance_from(scene: &Scene, light: &Light, face: &Face, samples: u32, rng: &mut Rng) -> (Rgb, u64) {
+    let ctx = scene.light_context();
+    if let Light::Background { radiance } = light {
+        let frame = crate::math::Frame::from_normal(face.normal);
+        let mut open = 0u32;
+        for _ in 0..samples {
+            let wi = frame.to_world(cosine_hemisphere(rng.vec2()));
+            if scene.transmittance(face.ray(wi), f32::INFINITY, None, rng) != Rgb::ZERO {
+                open += 1;
+            }
+        }
+        // E = pi L times the cosine-weighted open fraction.
+        return (*radiance * (std::f32::consts::PI * open as f32 / samples as f32), u64::from(samples));
+    }
+    let Some(ls) = light.sample_li(&ctx, face.center, Vec2::ZERO) else { return (Rgb::ZERO, 0) };
+    let cos = ls.wi.dot(face.normal);
+    if cos <= 0.0 {
+        return (Rgb::ZERO, 0);
+    }
+    let tr = scene.transmittance(face.ray(ls.wi), ls.dist, None, rng);
+    (ls.li * tr * cos, 1)
+}

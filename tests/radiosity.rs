@@ -1,0 +1,212 @@
+//! Radiosity against closed forms and the path tracer: the white furnace
+//! (a closed box whose faces emit Le with albedo rho shows Le / (1 - rho)),
+//! energy kept in a closed box (what the faces absorb is what was emitted,
+//! less the unshot remainder), a stored solution re-rendering a second
+//! camera to the same pixels as a solve, the refusals, and cornell-box
+//! against the path tracer at three patch sizes. The form factors' closed
+//! forms are beside them (`src/radiosity/form_factor.rs`).
+
+mod common;
+use common::render;
+use photon_render::integrator::{Integrator, Quiet};
+use photon_render::radiosity::Solution;
+use photon_render::scene::{Overrides, parse};
+
+fn furnace(rho: f64, le: f64, patch: f64, threshold: f64) -> photon_render::scene::Loaded {
+    common::scene(&format!(
+        r#"
+[render]
+integrator = "radiosity"
+width = 16
+height = 16
+spp = 1
+[radiosity]
+patch_size = {patch}
+threshold = {threshold}
+[camera]
+position = [0.1, 0.2, 0.3]
+look_at = [1, 0.5, -1]
+fov = 90
+[materials.m]
+type = "diffuse"
+albedo = [{rho}, {rho}, {rho}]
+{}"#,
+        common::furnace_faces(le)
+    ))
+}
+
+/// Radiance Le / (1 - rho) everywhere, within what the solve leaves out:
+/// the closed-form form factors from a point to the faces of a closed
+/// polyhedron partition its hemisphere, so they sum to 1 up to rounding
+/// (the energy balance below), and the solve stops with 0.1 % of the
+/// power unshot, which is missing from a face by at most that over
+/// 1 - rho: 0.2 % at rho = 0.5, 0.3 % with rounding.
+#[test]
+fn the_furnace_is_le_over_one_minus_rho() {
+    let (rho, le) = (0.5, 0.5);
+    let loaded = furnace(rho, le, 0.25, 1e-3);
+    let image = render(&loaded, 2);
+    let exact = le / (1.0 - rho);
+    let worst = image.pixels.iter().map(|p| (f64::from(p.y) - exact).abs() / exact).fold(0.0, f64::max);
+    eprintln!("furnace: worst relative error {worst}");
+    for p in &image.pixels {
+        assert!((f64::from(p.y) - exact).abs() < 0.003 * exact, "{} vs {exact}", p.y);
+    }
+}
+
+/// In a closed box no power leaves: the faces absorb what was emitted,
+/// less what is still unshot, to the rounding of the form factors'
+/// closed form (which partitions the hemisphere: 1e-4 after 4,000
+/// shots of f32 sums).
+#[test]
+fn a_closed_box_keeps_its_energy() {
+    let loaded = furnace(0.7, 1.0, 0.25, 1e-3);
+    let s = Solution::solve(&loaded.scene, &loaded.settings.radiosity, &|_| {}).unwrap();
+    let st = s.stats;
+    let balance = (st.absorbed + st.unshot_fraction * st.emitted) / st.emitted;
+    eprintln!("closed box: absorbed + unshot = {balance} of emitted, {st:?}");
+    assert!((balance - 1.0).abs() < 1e-4, "absorbed + unshot = {balance} of emitted ({st:?})");
+    assert!(st.unshot_fraction <= 1e-3 && st.shots > 0);
+}
+
+/// A solution saved and loaded renders another camera of the same scene
+/// to the same pixels as a solve of that scene.
+#[test]
+fn a_stored_solution_renders_another_camera() {
+    let path = common::shipped("cornell-box.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let o = Overrides {
+        width: Some(24),
+        height: Some(24),
+        spp: Some(1),
+        integrator: Some("radiosity".into()),
+        ..Default::default()
+    };
+    let mut loaded = parse(&path, &text, &o).unwrap();
+    loaded.settings.radiosity.patch_size *= 2.0;
+    let solved = Solution::solve(&loaded.scene, &loaded.settings.radiosity, &|_| {}).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("cornell.radiosity");
+    solved.save(&file).unwrap();
+    // The same scene seen from elsewhere.
+    let moved = text.replace("position = [0, 0, 3.9]", "position = [0.4, 0.3, 3.5]");
+    assert_ne!(moved, text);
+    let mut other = parse(&path, &moved, &o).unwrap();
+    other.settings.radiosity.patch_size = loaded.settings.radiosity.patch_size;
+    let mut a = Integrator::new(&other.scene, other.settings.clone()).unwrap();
+    let Integrator::Radiosity(r) = &mut a else { panic!() };
+    r.load_from = Some(file.clone());
+    a.prepare(&other.scene, &Quiet).unwrap();
+    let loaded_image = photon_render::render::render_prepared(&other.scene, &a, &Quiet).unwrap().image;
+    let mut b = Integrator::new(&other.scene, other.settings.clone()).unwrap();
+    b.prepare(&other.scene, &Quiet).unwrap();
+    let solved_image = photon_render::render::render_prepared(&other.scene, &b, &Quiet).unwrap().image;
+    assert_eq!(loaded_image, solved_image);
+    // Another scene's surfaces are refused.
+    let changed = text.replace("albedo = [0.885809, 0.698859, 0.666422]", "albedo = [0.5, 0.5, 0.5]");
+    assert_ne!(changed, text);
+    let changed = parse(&path, &changed, &o).unwrap();
+    let mut settings = changed.settings.radiosity.clone();
+    settings.patch_size = loaded.settings.radiosity.patch_size;
+    let e = Solution::load(&changed.scene, &settings, &file).unwrap_err().to_string();
+    assert!(e.contains("other surfaces"), "{e}");
+}
+
+/// cornell-box at 64 x 64 against the path tracer (512 spp): the mean
+/// 8x8 block error falls as the patches shrink, and at the finest size is
+/// under 3 % plus the path tracer's own block error (from a second render
+/// of another seed: their difference over sqrt 2).
+#[test]
+fn cornell_box_converges_to_the_path_tracer_as_patches_shrink() {
+    let path = common::shipped("cornell-box.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let at = |integrator: &str, spp: u32, seed: u64| {
+        let o = Overrides {
+            width: Some(64),
+            height: Some(64),
+            spp: Some(spp),
+            seed: Some(seed),
+            integrator: Some(integrator.into()),
+            ..Default::default()
+        };
+        parse(&path, &text, &o).unwrap()
+    };
+    let reference = render(&at("path", 512, 1), 2);
+    let second = render(&at("path", 512, 2), 2);
+    let noise = photon_render::metrics::compare(&reference, &second, None, photon_render::metrics::LIGHT_THRESHOLD)
+        .unwrap()
+        .mean_block_error
+        / 2f64.sqrt();
+    let mut errors = Vec::new();
+    for scale in [4.0f32, 2.0, 1.0] {
+        let mut loaded = at("radiosity", 4, 0);
+        loaded.settings.radiosity.patch_size *= scale / 2.0;
+        let image = render(&loaded, 2);
+        let e = photon_render::metrics::compare(&image, &reference, None, photon_render::metrics::LIGHT_THRESHOLD)
+            .unwrap()
+            .mean_block_error;
+        errors.push(e);
+    }
+    eprintln!("cornell-box block errors at patch sizes 2x, 1x, 1/2x the default: {errors:?}; path noise {noise}");
+    assert!(errors[0] > errors[1] && errors[1] > errors[2], "block errors {errors:?}");
+    assert!(errors[2] < 0.03 + noise, "block error {} at the finest size (path noise {noise})", errors[2]);
+}
+
+#[test]
+fn the_same_bits_at_any_thread_count() {
+    let o = Overrides {
+        width: Some(16),
+        height: Some(16),
+        spp: Some(1),
+        integrator: Some("radiosity".into()),
+        ..Default::default()
+    };
+    let mut loaded = photon_render::scene::load(&common::shipped("cornell-box.toml"), &o).unwrap();
+    loaded.settings.radiosity.patch_size *= 2.0;
+    assert_eq!(render(&loaded, 1), render(&loaded, 2));
+}
+
+/// Inside a closed diffuse sphere (albedo 0.5) lit by a point light of
+/// intensity pi at its centre, radiance is 1 everywhere. The zones enter
+/// the form factors as their chord polygons, so each inside face's form
+/// factors toward the others sum to 1 only within some delta, measured
+/// here; radiosities solving B = rho E + rho F B then lie within
+/// rho delta / (1 - rho (1 + delta)) of exact, plus the 1e-4 left unshot
+/// over 1 - rho.
+#[test]
+fn a_sphere_lit_from_its_centre_has_radiance_one() {
+    let loaded = common::lit_sphere("radiosity", 1, 0, "[radiosity]\nthreshold = 1e-4");
+    let solved = Solution::solve(&loaded.scene, &loaded.settings.radiosity, &|_| {}).unwrap();
+    let faces = &solved.patches.faces;
+    // The inside faces are those whose normal points at the centre.
+    let inside: Vec<usize> = (0..faces.len()).filter(|&i| faces[i].normal.dot(faces[i].center) < 0.0).collect();
+    assert_eq!(inside.len() * 2, faces.len());
+    let delta = inside
+        .iter()
+        .map(|&i| {
+            let sum: f64 = inside
+                .iter()
+                .filter(|&&j| j != i)
+                .map(|&j| {
+                    let (f, _) = photon_render::radiosity::form_factor::from_face(
+                        &loaded.scene,
+                        &faces[i],
+                        &faces[j],
+                        1,
+                        &mut photon_render::sampling::Rng::new(0, photon_render::sampling::Pass::Test, 0, 0),
+                    );
+                    f64::from(f)
+                })
+                .sum();
+            (sum - 1.0).abs()
+        })
+        .fold(0.0, f64::max);
+    let rho = 0.5;
+    let tolerance = rho * delta / (1.0 - rho * (1.0 + delta)) + 1e-4 / (1.0 - rho) + 1e-3;
+    eprintln!("lit sphere: form-factor rows within {delta} of 1, tolerance {tolerance}");
+    assert!(delta < 0.1, "form-factor rows {delta} from 1");
+    let image = render(&loaded, 2);
+    for p in &image.pixels {
+        assert!((f64::from(p.y) - 1.0).abs() < tolerance, "{} vs 1 (tolerance {tolerance})", p.y);
+    }
+}

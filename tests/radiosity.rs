@@ -12,27 +12,13 @@ use photon_render::integrator::{Integrator, Quiet};
 use photon_render::radiosity::Solution;
 use photon_render::scene::{Overrides, parse};
 
-fn furnace(rho: f64, le: f64, patch: f64, threshold: f64) -> photon_render::scene::Loaded {
-    common::scene(&format!(
-        r#"
-[render]
-integrator = "radiosity"
-width = 16
-height = 16
-spp = 1
-[radiosity]
-patch_size = {patch}
-threshold = {threshold}
-[camera]
-position = [0.1, 0.2, 0.3]
-look_at = [1, 0.5, -1]
-fov = 90
-[materials.m]
-type = "diffuse"
-albedo = [{rho}, {rho}, {rho}]
-{}"#,
-        common::furnace_faces(le)
-    ))
+/// The white furnace of tests/common by radiosity, with patches no wider
+/// than `patch` and the solve run down to `threshold` unshot.
+fn furnace(rho: f64, le: f64, patch: f32, threshold: f64) -> photon_render::scene::Loaded {
+    let mut loaded = common::furnace_box("radiosity", 16, 1, 0, le, rho);
+    loaded.settings.radiosity.patch_size = patch;
+    loaded.settings.radiosity.threshold = threshold;
+    loaded
 }
 
 /// Radiance Le / (1 - rho) everywhere, within what the solve leaves out:

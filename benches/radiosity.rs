@@ -1,7 +1,7 @@
 //! Radiosity: the full solve of cornell-box at its default patch size,
 //! and rendering its image (256², 4 spp) from the solution alone, as a
 //! second camera would; the solve's shadow rays per second are printed
-//! with it (form-factor visibility rays).
+//! with it (form-factor visibility rays, the refinement's included).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use photon_render::integrator::{Integrator, Quiet};
@@ -18,9 +18,11 @@ fn radiosity(c: &mut Criterion) {
     let solved = Solution::solve(scene, &settings.radiosity, &|_| {}).unwrap();
     let st = solved.stats;
     println!(
-        "cornell-box radiosity: {} faces, {} shots, {} rays in {:.2} s: {:.2} M rays/s",
+        "cornell-box radiosity: {} faces, {} shots, {} faces refined into {} elements, {} rays in {:.2} s: {:.2} M rays/s",
         solved.patches.faces.len(),
         st.shots,
+        st.refined,
+        st.elements,
         st.rays,
         st.seconds,
         st.rays as f64 / st.seconds / 1e6

@@ -57,6 +57,10 @@ pub struct RadiosityReport {
     pub rays: u64,
     /// Unshot power left, over the power emitted.
     pub unshot_fraction: f64,
+    /// Faces refined into elements at shadow boundaries.
+    pub refined: u64,
+    /// Elements they were cut into.
+    pub elements: u64,
     /// Seconds solving (0 for a loaded solution).
     pub seconds: f64,
     /// What the solution leaves out: light that reaches diffuse surfaces

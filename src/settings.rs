@@ -100,6 +100,12 @@ pub struct RadiositySettings {
     /// Shadow rays per form factor (visibility), and per face toward the
     /// background.
     pub samples: u32,
+    /// Elements per side of a face refined where the radiosity changes
+    /// fast (1: no refinement).
+    pub subdivide: u32,
+    /// A face is refined when its luminance and a neighbour's differ by
+    /// more than this fraction of the larger.
+    pub contrast: f64,
     /// Seed of the solve's random streams (`[render] seed`).
     pub seed: u64,
 }

@@ -9,8 +9,11 @@
 mod common;
 use common::render;
 use photon_render::integrator::{Integrator, Quiet};
+use photon_render::math::{Ray, Vec2, Vec3};
 use photon_render::radiosity::Solution;
+use photon_render::radiosity::patches::Extent;
 use photon_render::scene::{Overrides, parse};
+use photon_render::scene::{Passed, Scene};
 
 /// The white furnace of tests/common by radiosity, with patches no wider
 /// than `patch` and the solve run down to `threshold` unshot.
@@ -99,9 +102,12 @@ fn a_stored_solution_renders_another_camera() {
 }
 
 /// cornell-box at 64 x 64 against the path tracer (512 spp): the mean
-/// 8x8 block error falls as the patches shrink, and at the finest size is
-/// under 3 % plus the path tracer's own block error (from a second render
-/// of another seed: their difference over sqrt 2).
+/// 8x8 block error of plain patches (no refinement) falls as they
+/// shrink, and at the finest size is under 3 % plus the path tracer's
+/// own block error (from a second render of another seed: their
+/// difference over sqrt 2); and refining the default patches at shadow
+/// boundaries brings the image closer than the same patches plain, by
+/// more than that noise.
 #[test]
 fn cornell_box_converges_to_the_path_tracer_as_patches_shrink() {
     let path = common::shipped("cornell-box.toml");
@@ -119,23 +125,27 @@ fn cornell_box_converges_to_the_path_tracer_as_patches_shrink() {
     };
     let reference = render(&at("path", 512, 1), 2);
     let second = render(&at("path", 512, 2), 2);
-    let noise = photon_render::metrics::compare(&reference, &second, None, photon_render::metrics::LIGHT_THRESHOLD)
-        .unwrap()
-        .mean_block_error
-        / 2f64.sqrt();
+    let error = |image: &photon_render::raster::Image| {
+        photon_render::metrics::compare(image, &reference, None, photon_render::metrics::LIGHT_THRESHOLD)
+            .unwrap()
+            .mean_block_error
+    };
+    let noise = error(&second) / 2f64.sqrt();
     let mut errors = Vec::new();
     for scale in [4.0f32, 2.0, 1.0] {
         let mut loaded = at("radiosity", 4, 0);
         loaded.settings.radiosity.patch_size *= scale / 2.0;
-        let image = render(&loaded, 2);
-        let e = photon_render::metrics::compare(&image, &reference, None, photon_render::metrics::LIGHT_THRESHOLD)
-            .unwrap()
-            .mean_block_error;
-        errors.push(e);
+        loaded.settings.radiosity.subdivide = 1;
+        errors.push(error(&render(&loaded, 2)));
     }
-    eprintln!("cornell-box block errors at patch sizes 2x, 1x, 1/2x the default: {errors:?}; path noise {noise}");
+    let refined = error(&render(&at("radiosity", 4, 0), 2));
+    eprintln!(
+        "cornell-box block errors, plain patches at 2x, 1x, 1/2x the default size: {errors:?}; refined at 1x: \
+         {refined}; path noise {noise}"
+    );
     assert!(errors[0] > errors[1] && errors[1] > errors[2], "block errors {errors:?}");
     assert!(errors[2] < 0.03 + noise, "block error {} at the finest size (path noise {noise})", errors[2]);
+    assert!(refined + noise < errors[1], "refined {refined} vs plain {} (path noise {noise})", errors[1]);
 }
 
 #[test]
@@ -194,5 +204,189 @@ fn a_sphere_lit_from_its_centre_has_radiance_one() {
     let image = render(&loaded, 2);
     for p in &image.pixels {
         assert!((f64::from(p.y) - 1.0).abs() < tolerance, "{} vs 1 (tolerance {tolerance})", p.y);
+    }
+}
+
+/// A floor quad of albedo rho under a point light of intensity I at
+/// height h, nothing else: each element's radiosity is rho I h / d^3 at
+/// its own centre (no interreflection), so the refinement at the bright
+/// foot of the light gathers exactly that, and the camera sees it.
+#[test]
+fn refined_elements_gather_the_closed_form_at_their_centres() {
+    let (rho, intensity, h) = (0.5f32, 2.0f32, 0.4f32);
+    let loaded = common::scene(&format!(
+        r#"
+[render]
+integrator = "radiosity"
+width = 16
+height = 16
+[camera]
+position = [0, -3, 2]
+look_at = [0, 0, 0]
+[radiosity]
+patch_size = 0.5
+subdivide = 4
+contrast = 0.2
+[materials.m]
+type = "diffuse"
+albedo = [{rho}, {rho}, {rho}]
+[[shapes]]
+type = "quad"
+origin = [-2, -2, 0]
+edge_u = [4, 0, 0]
+edge_v = [0, 4, 0]
+material = "m"
+[[lights]]
+type = "point"
+position = [0.1, 0.2, {h}]
+intensity = [{intensity}, {intensity}, {intensity}]
+"#
+    ));
+    let solved = Solution::solve(&loaded.scene, &loaded.settings.radiosity, &|_| {}).unwrap();
+    let r = &solved.refinement;
+    // Under a light this low, neighbouring faces differ by more than 20 %
+    // across the whole floor's top (64 faces); its unlit back is not
+    // refined.
+    assert_eq!(r.faces.len(), 64, "faces refined");
+    let light = Vec3::new(0.1, 0.2, h);
+    let mut checked = 0;
+    for &f in &r.faces {
+        let face = &solved.patches.faces[f as usize];
+        let elements = r.of(f as usize).unwrap();
+        for b in 0..r.m {
+            for a in 0..r.m {
+                let e = face.part(a, b, r.m).unwrap();
+                let d = light - e.center;
+                let exact = if face.normal.z > 0.0 { rho * intensity * h / d.length().powi(3) } else { 0.0 };
+                let got = elements[(a + r.m * b) as usize].x;
+                assert!(
+                    (got - exact).abs() <= 1e-5 * exact.max(1e-3),
+                    "element ({a}, {b}) of face {f}: {got} vs {exact}"
+                );
+                // The camera sees B / pi there (the fine grid's cell centre).
+                if face.normal.z > 0.0 {
+                    let (face, at) = hit_face(&loaded.scene, &solved, e.center + Vec3::Z, -Vec3::Z);
+                    let seen = solved.radiance(face, at).x * std::f32::consts::PI;
+                    assert!((seen - got).abs() <= 1e-4 * got, "seen {seen} vs element {got}");
+                }
+                checked += 1;
+            }
+        }
+    }
+    eprintln!("{} faces refined, {checked} elements at the closed form", r.faces.len());
+}
+
+/// The face a ray from `from` along `dir` lands on, and where on it.
+fn hit_face(scene: &Scene, solved: &Solution, from: Vec3, dir: Vec3) -> (usize, Vec2) {
+    let Passed::Surface(hit) = scene.pass(Ray::new(from, dir), None, |_, _, _| true) else { panic!("missed") };
+    solved.patches.face_at(scene, &hit).expect("a face")
+}
+
+/// A mesh floor (two triangles, each cut into sub-triangles) under a
+/// point light: every camera hit finds the sub-triangle that holds it
+/// (its barycentrics rebuild the point), and the Gouraud display is
+/// continuous across the sub-triangles' edges (y = -0.4 is one: the
+/// lower triangle's edges are cut in 10) and the triangles' shared
+/// diagonal: two points a hair apart on either side see radiance closer
+/// than the flat faces' own step there.
+#[test]
+fn mesh_faces_are_found_and_shaded_smoothly() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("floor.obj"), "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3\nf 1 3 4\n").unwrap();
+    let text = r#"
+[render]
+integrator = "radiosity"
+[camera]
+position = [0, -3, 2]
+look_at = [0, 0, 0]
+[radiosity]
+patch_size = 0.3
+[materials.m]
+type = "diffuse"
+albedo = [0.5, 0.5, 0.5]
+[[shapes]]
+type = "mesh"
+file = "floor.obj"
+material = "m"
+[[lights]]
+type = "point"
+position = [0.3, -0.2, 0.5]
+intensity = [1, 1, 1]
+"#;
+    let path = dir.path().join("floor.toml");
+    let loaded = parse(&path, text, &Overrides::default()).unwrap();
+    let scene = &loaded.scene;
+    let solved = Solution::solve(scene, &loaded.settings.radiosity, &|_| {}).unwrap();
+    let mut rng = photon_render::sampling::Rng::new(1, photon_render::sampling::Pass::Test, 0, 0);
+    for _ in 0..500 {
+        let p = Vec3::new(rng.f32() * 1.98 - 0.99, rng.f32() * 1.98 - 0.99, 0.0);
+        let (face, at) = hit_face(scene, &solved, p + Vec3::Z, -Vec3::Z);
+        let Extent::Triangle([a, b, c]) = solved.patches.faces[face].extent else { panic!("not a triangle") };
+        assert!(at.x >= 0.0 && at.y >= 0.0 && at.x + at.y <= 1.0 + 1e-5, "barycentrics {at}");
+        let rebuilt = a + (b - a) * at.x + (c - a) * at.y;
+        assert!((rebuilt - p).length() < 1e-4, "face {face} holds {rebuilt}, not {p}");
+        assert!(solved.patches.faces[face].normal.z > 0.0, "the top side");
+    }
+    // Across the diagonal x = y, and across a sub-triangle edge.
+    for (p, across) in [(Vec3::new(0.2, 0.2, 0.0), Vec3::new(1.0, -1.0, 0.0)), (Vec3::new(0.5, -0.4, 0.0), Vec3::Y)] {
+        let across = across.normalize() * 1e-4;
+        let (fa, aa) = hit_face(scene, &solved, p + across + Vec3::Z, -Vec3::Z);
+        let (fb, ab) = hit_face(scene, &solved, p - across + Vec3::Z, -Vec3::Z);
+        let (la, lb) = (solved.radiance(fa, aa).x, solved.radiance(fb, ab).x);
+        let step = (solved.b[fa].x - solved.b[fb].x).abs() / std::f32::consts::PI;
+        eprintln!("at {p}: faces {fa} and {fb}, radiance {la} and {lb}, flat step {step}");
+        assert_ne!(fa, fb);
+        assert!(
+            (la - lb).abs() < 0.05 * step.max(1e-6) + 1e-6,
+            "{la} vs {lb} across faces {fa}, {fb} (flat step {step})"
+        );
+    }
+}
+
+/// A sphere lit from one side, seen across phi = 0 (the seam of its
+/// zones' grid): points a hair either side land on the first and the
+/// last column of zones, and the radiance there agrees (the
+/// interpolation wraps), though the faces' own radiosities differ.
+#[test]
+fn a_sphere_is_continuous_across_its_seam() {
+    let loaded = common::scene(
+        r#"
+[render]
+integrator = "radiosity"
+[camera]
+position = [4, 0, 0]
+look_at = [0, 0, 0]
+[radiosity]
+patch_size = 0.3
+subdivide = 1
+[materials.m]
+type = "diffuse"
+albedo = [0.5, 0.5, 0.5]
+[[shapes]]
+type = "sphere"
+center = [0, 0, 0]
+radius = 1
+material = "m"
+[[lights]]
+type = "point"
+position = [2, 2, 0.5]
+intensity = [5, 5, 5]
+"#,
+    );
+    let scene = &loaded.scene;
+    let solved = Solution::solve(scene, &loaded.settings.radiosity, &|_| {}).unwrap();
+    for z in [-0.5f32, 0.0, 0.3] {
+        let on = |phi: f32| {
+            let r = (1.0 - z * z).sqrt();
+            let p = Vec3::new(r * phi.cos(), r * phi.sin(), z);
+            hit_face(scene, &solved, 3.0 * p, -p)
+        };
+        let ((fa, aa), (fb, ab)) = (on(1e-4), on(-1e-4));
+        let (ca, cb) = (solved.patches.cell(fa).unwrap(), solved.patches.cell(fb).unwrap());
+        assert_eq!((ca.j, cb.j), (0, ca.nv - 1), "columns either side of the seam");
+        let (la, lb) = (solved.radiance(fa, aa).x, solved.radiance(fb, ab).x);
+        let step = (solved.b[fa].x - solved.b[fb].x).abs() / std::f32::consts::PI;
+        eprintln!("z {z}: radiance {la} and {lb}, flat step {step}");
+        assert!(step > 0.0 && (la - lb).abs() < 0.05 * step, "{la} vs {lb} (flat step {step})");
     }
 }

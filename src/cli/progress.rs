@@ -32,6 +32,7 @@ impl Progress for Bars {
             Stage::Photons => "photons",
             Stage::Image => "rendering",
             Stage::Shots => "radiosity shots",
+            Stage::Elements => "radiosity elements",
         };
         let bar = progress_bar(len, &format!("{what} {}", self.label), self.quiet);
         self.with(|b| *b = Some(bar));

@@ -79,6 +79,8 @@ fn radiosity_report(scene: &Scene, integrator: &Integrator) -> RadiosityReport {
         shots: s.stats.shots,
         rays: s.stats.rays,
         unshot_fraction: s.stats.unshot_fraction,
+        refined: s.refinement.faces.len() as u64,
+        elements: s.refinement.values.len() as u64,
         seconds: s.stats.seconds,
         missing: radiosity_missing(scene).unwrap_or_default(),
     }

@@ -37,8 +37,11 @@ pub enum Stage {
     Photons,
     /// Rendering the image (counted in tiles).
     Image,
-    /// Shooting radiosity (counted in faces shot).
+    /// Shooting radiosity (counted in thousandths of the way to the
+    /// threshold).
     Shots,
+    /// Refining radiosity at shadow boundaries (counted in elements).
+    Elements,
 }
 
 /// Who hears of a render's progress (a progress bar, or no one). Called

@@ -13,7 +13,7 @@ use crate::color::Rgb;
 use crate::error::Result;
 use crate::material::Transport;
 use crate::math::Ray;
-use crate::radiosity::{Patches, Solution};
+use crate::radiosity::{Patches, Solution, Step};
 use crate::sampler::Sampler;
 use crate::scene::{Passed, Scene, spawn};
 use crate::settings::Settings;
@@ -51,17 +51,24 @@ impl RadiosityIntegrator {
         self.solution = Some(match &self.load_from {
             Some(path) => Solution::load(scene, settings, path)?,
             None => {
-                // The bar runs in thousandths of the way, on a log scale,
-                // from all the power unshot to the threshold.
+                // The shots' bar runs in thousandths of the way, on a log
+                // scale, from all the power unshot to the threshold.
                 progress.begin(Stage::Shots, 1000);
                 let done = std::sync::atomic::AtomicU64::new(0);
                 let goal = settings.threshold.max(1e-12).ln();
-                let solution = Solution::solve(scene, settings, &|unshot| {
-                    let now = ((unshot.max(1e-300).ln() / goal).clamp(0.0, 1.0) * 1000.0) as u64;
-                    let before = done.fetch_max(now, std::sync::atomic::Ordering::Relaxed);
-                    if now > before {
-                        progress.advance(now - before);
+                let solution = Solution::solve(scene, settings, &|step| match step {
+                    Step::Shot(unshot) => {
+                        let now = ((unshot.max(1e-300).ln() / goal).clamp(0.0, 1.0) * 1000.0) as u64;
+                        let before = done.fetch_max(now, std::sync::atomic::Ordering::Relaxed);
+                        if now > before {
+                            progress.advance(now - before);
+                        }
                     }
+                    Step::Refining(elements) => {
+                        progress.end();
+                        progress.begin(Stage::Elements, elements);
+                    }
+                    Step::Element => progress.advance(1),
                 })?;
                 progress.end();
                 solution
@@ -83,7 +90,7 @@ impl RadiosityIntegrator {
                 Passed::Stopped => return l,
             };
             if let Some((face, st)) = solution.patches.face_at(scene, &hit) {
-                if self.show_patches && solution.patches.near_edge(face, st) {
+                if self.show_patches && solution.near_edge(face, st) {
                     return l;
                 }
                 return l + beta * solution.radiance(face, st);

@@ -8,16 +8,23 @@
 //! shadow rays to stratified points of the shooter that arrive. Point,
 //! spot and directional lights and the background shoot once, first,
 //! into every face; emissive shapes start with their exitance (pi Le)
-//! unshot. The solution holds no camera: any view renders from it.
+//! unshot. Faces at shadow boundaries are then refined into elements
+//! that gather the shot light at their own centres ([`refine`]), and the
+//! camera sees the result interpolated ([`display`]). The solution holds
+//! no camera: any view renders from it.
 //!
 //! Light that reaches diffuse surfaces through mirrors or glass (a
 //! caustic) is not in a radiosity solution: specular surfaces only block
 //! the shooting. They are ray-traced when the solution is displayed.
 
+pub mod display;
 pub mod form_factor;
 pub mod patches;
+pub mod refine;
 
+pub use display::Display;
 pub use patches::{Face, Patches};
+pub use refine::Refinement;
 
 use crate::color::{Rgb, luminance};
 use crate::error::{Error, Result};
@@ -38,8 +45,23 @@ pub struct Solution {
     pub b: Vec<Rgb>,
     /// Radiosity not yet shot, per face.
     pub unshot: Vec<Rgb>,
+    /// The elements of the faces refined at shadow boundaries.
+    pub refinement: Refinement,
+    /// How the camera sees `b` and the elements.
+    pub display: Display,
     /// What the solve did.
     pub stats: SolveStats,
+}
+
+/// A step of a solve, for progress reports.
+#[derive(Debug, Clone, Copy)]
+pub enum Step {
+    /// A face has shot; this fraction of the emitted power is unshot.
+    Shot(f64),
+    /// Refinement begins, of this many elements.
+    Refining(u64),
+    /// One element has gathered.
+    Element,
 }
 
 /// What a solve did, for the report.
@@ -56,17 +78,21 @@ pub struct SolveStats {
     pub absorbed: f64,
     /// Unshot power left over emitted power.
     pub unshot_fraction: f64,
+    /// Faces refined into elements.
+    pub refined: u64,
+    /// Elements they were refined into.
+    pub elements: u64,
     /// Seconds solving.
     pub seconds: f64,
 }
 
 impl Solution {
-    /// Solve `scene`'s radiosity under `settings`, calling `progress` with
-    /// the unshot fraction of the power after each shot.
+    /// Solve `scene`'s radiosity under `settings` and refine it, telling
+    /// `progress` of each step.
     ///
     /// # Errors
     /// The scene holds something radiosity cannot render (named).
-    pub fn solve(scene: &Scene, settings: &RadiositySettings, progress: &dyn Fn(f64)) -> Result<Self> {
+    pub fn solve(scene: &Scene, settings: &RadiositySettings, progress: &(dyn Fn(Step) + Sync)) -> Result<Self> {
         let start = std::time::Instant::now();
         let patches = Patches::build(scene, settings.patch_size)?;
         let n = patches.faces.len();
@@ -134,35 +160,60 @@ impl Solution {
                 stats.absorbed += f64::from(luminance(e - gained)) * f64::from(f.area);
             }
             stats.shots += 1;
-            progress(stats.unshot_fraction);
+            progress(Step::Shot(stats.unshot_fraction));
         }
+        let (refinement, rays) = refine::refine(scene, &patches, &b, &unshot, settings, progress);
+        stats.rays += rays;
+        stats.refined = refinement.faces.len() as u64;
+        stats.elements = refinement.values.len() as u64;
         stats.seconds = start.elapsed().as_secs_f64();
-        Ok(Solution { patches, b, unshot, stats })
+        let display = Display::new(&patches, &b, &refinement);
+        Ok(Solution { patches, b, unshot, refinement, display, stats })
     }
 
-    /// Radiance leaving face `face` toward the camera at parameters `st`
-    /// of its shape's grid: B / pi, interpolated between the centres of
-    /// the face's neighbours on the same shape and side.
+    /// Radiance leaving face `face` toward the camera at `at` (parameters
+    /// on a grid, barycentrics on a mesh face, as [`Patches::face_at`]
+    /// gives them): B / pi, interpolated as [`Display`] does.
     #[must_use]
-    pub fn radiance(&self, face: usize, st: Vec2) -> Rgb {
-        self.patches.interpolate(&self.b, face, st) / std::f32::consts::PI
+    pub fn radiance(&self, face: usize, at: Vec2) -> Rgb {
+        self.display.radiosity(&self.patches, &self.b, face, at) / std::f32::consts::PI
     }
 
-    /// Write the solution to `path`: a header line with the faces'
-    /// fingerprint, then each face's radiosity as three little-endian f32.
+    /// Whether `at` on face `face` lies on the edge of a face or element.
+    #[must_use]
+    pub fn near_edge(&self, face: usize, at: Vec2) -> bool {
+        self.display.near_edge(&self.patches, face, at, self.refinement.m)
+    }
+
+    /// Write the solution to `path`: a header line with the faces' count
+    /// and fingerprint and the refinement's size, then each face's
+    /// radiosity as three little-endian f32, then each refined face's
+    /// index (a little-endian u32) and its elements' radiosity.
     ///
     /// # Errors
     /// The file cannot be written.
     pub fn save(&self, path: &Path) -> Result<()> {
         let mut bytes = format!(
-            "photon-render radiosity solution v1 faces {} fingerprint {:016x}\n",
+            "photon-render radiosity solution v2 faces {} fingerprint {:016x} refined {} subdivide {}\n",
             self.b.len(),
-            self.patches.fingerprint
+            self.patches.fingerprint,
+            self.refinement.faces.len(),
+            self.refinement.m
         )
         .into_bytes();
-        for v in &self.b {
+        let mut put = |v: &Rgb| {
             for c in [v.x, v.y, v.z] {
                 bytes.extend_from_slice(&c.to_le_bytes());
+            }
+        };
+        self.b.iter().for_each(&mut put);
+        let mm = (self.refinement.m * self.refinement.m) as usize;
+        for (k, &f) in self.refinement.faces.iter().enumerate() {
+            bytes.extend_from_slice(&f.to_le_bytes());
+            for v in &self.refinement.values[k * mm..(k + 1) * mm] {
+                for c in [v.x, v.y, v.z] {
+                    bytes.extend_from_slice(&c.to_le_bytes());
+                }
             }
         }
         crate::imagefile::write_atomically(path, &bytes)
@@ -183,11 +234,27 @@ impl Solution {
             .ok_or_else(|| bad("not a radiosity solution (no header line)".into()))?;
         let header = std::str::from_utf8(&bytes[..end]).map_err(|_| bad("not a radiosity solution".into()))?;
         let words: Vec<&str> = header.split(' ').collect();
-        let ["photon-render", "radiosity", "solution", "v1", "faces", faces, "fingerprint", print] = words[..] else {
+        let [
+            "photon-render",
+            "radiosity",
+            "solution",
+            "v2",
+            "faces",
+            faces,
+            "fingerprint",
+            print,
+            "refined",
+            refined,
+            "subdivide",
+            m,
+        ] = words[..]
+        else {
             return Err(bad(format!("not a radiosity solution of this version: {header:?}")));
         };
         let patches = Patches::build(scene, settings.patch_size)?;
-        let faces: usize = faces.parse().map_err(|_| bad(format!("bad face count {faces:?}")))?;
+        let count = |what: &str, text: &str| text.parse::<usize>().map_err(|_| bad(format!("bad {what} {text:?}")));
+        let (faces, refined, m) =
+            (count("face count", faces)?, count("refined count", refined)?, count("subdivide", m)?);
         if faces != patches.faces.len() || print != format!("{:016x}", patches.fingerprint) {
             return Err(bad(format!(
                 "solved for other surfaces or another patch_size ({faces} faces, fingerprint {print}; this scene has {} faces, fingerprint {:016x})",
@@ -195,16 +262,38 @@ impl Solution {
                 patches.fingerprint
             )));
         }
-        let data = &bytes[end + 1..];
-        if data.len() != faces * 12 {
-            return Err(bad(format!("{} bytes of radiosity for {faces} faces (expected {})", data.len(), faces * 12)));
+        if !(1..=16).contains(&m) || refined > faces {
+            return Err(bad(format!("{refined} faces refined {m} x {m} does not fit {faces} faces")));
         }
-        let f = |k: usize| f32::from_le_bytes([data[4 * k], data[4 * k + 1], data[4 * k + 2], data[4 * k + 3]]);
-        let b: Vec<Rgb> = (0..faces).map(|j| Rgb::new(f(3 * j), f(3 * j + 1), f(3 * j + 2))).collect();
-        if b.iter().any(|v| !v.is_finite() || v.min_element() < 0.0) {
+        let data = &bytes[end + 1..];
+        let expected = faces * 12 + refined * (4 + m * m * 12);
+        if data.len() != expected {
+            return Err(bad(format!("{} bytes of radiosity for {faces} faces (expected {expected})", data.len())));
+        }
+        let word = |k: usize| [data[4 * k], data[4 * k + 1], data[4 * k + 2], data[4 * k + 3]];
+        let rgb = |k: usize| {
+            Rgb::new(f32::from_le_bytes(word(k)), f32::from_le_bytes(word(k + 1)), f32::from_le_bytes(word(k + 2)))
+        };
+        let b: Vec<Rgb> = (0..faces).map(|j| rgb(3 * j)).collect();
+        let mut refinement = Refinement { m: m as u32, faces: Vec::with_capacity(refined), values: Vec::new() };
+        let mut k = 3 * faces;
+        for _ in 0..refined {
+            let f = u32::from_le_bytes(word(k));
+            if f as usize >= faces
+                || refinement.faces.last().is_some_and(|&last| last >= f)
+                || patches.cell(f as usize).is_none()
+            {
+                return Err(bad(format!("refined face {f} is out of order or not a grid face")));
+            }
+            refinement.faces.push(f);
+            refinement.values.extend((0..m * m).map(|e| rgb(k + 1 + 3 * e)));
+            k += 1 + 3 * m * m;
+        }
+        if b.iter().chain(&refinement.values).any(|v| !v.is_finite() || v.min_element() < 0.0) {
             return Err(bad("a radiosity that is negative or not finite".into()));
         }
-        Ok(Solution { unshot: vec![Rgb::ZERO; faces], patches, b, stats: SolveStats::default() })
+        let display = Display::new(&patches, &b, &refinement);
+        Ok(Solution { unshot: vec![Rgb::ZERO; faces], patches, b, refinement, display, stats: SolveStats::default() })
     }
 }
 

@@ -6,9 +6,8 @@
 //! lit on one side is dark on the other, and a sphere seen from inside
 //! has an inside. Mirrors, glass and null boundaries get no patches (the
 //! first two block the shooting, the last is passed). A camera ray's hit
-//! finds its face, and its radiosity is interpolated between the centres
-//! of the neighbouring faces on grids (bilinearly, so patch edges do not
-//! show); a mesh's faces are shown flat.
+//! finds its face ([`Patches::face_at`]) and where on it, for the
+//! display to interpolate (`display.rs`).
 
 use crate::color::Rgb;
 use crate::error::{Error, Result};
@@ -90,6 +89,42 @@ impl Face {
                 center + radius * Vec3::new(r * phi.cos(), r * phi.sin(), z)
             }
         }
+    }
+
+    /// Element (`a`, `b`) of the `m` x `m` that cut a parallelogram or a
+    /// zone into equal areas (`a` along its first parameter); `None` for
+    /// a triangle.
+    #[must_use]
+    pub fn part(&self, a: u32, b: u32, m: u32) -> Option<Face> {
+        let (a0, b0, step) = (a as f32 / m as f32, b as f32 / m as f32, 1.0 / m as f32);
+        let extent = match self.extent {
+            Extent::Parallelogram { o, u, v } => {
+                Extent::Parallelogram { o: o + a0 * u + b0 * v, u: u * step, v: v * step }
+            }
+            Extent::Zone { center, radius, z0, z1, phi0, phi1 } => Extent::Zone {
+                center,
+                radius,
+                z0: z0 + (z1 - z0) * a0,
+                z1: z0 + (z1 - z0) * (a0 + step),
+                phi0: phi0 + (phi1 - phi0) * b0,
+                phi1: phi0 + (phi1 - phi0) * (b0 + step),
+            },
+            Extent::Triangle(_) => return None,
+        };
+        let probe = Face { extent, ..*self };
+        let center = probe.point(Vec2::splat(0.5));
+        let normal = match extent {
+            Extent::Zone { center: c, radius, .. } => (center - c) / radius * self.normal.dot(self.center - c).signum(),
+            _ => self.normal,
+        };
+        let mut corners = [Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y].map(|u| probe.point(u));
+        if matches!(extent, Extent::Zone { .. }) {
+            corners.swap(1, 3);
+        }
+        if self.normal.dot((corners[1] - corners[0]).cross(corners[2] - corners[0])) < 0.0 {
+            corners.reverse();
+        }
+        Some(Face { center, normal, area: self.area / (m * m) as f32, corners, ..probe })
     }
 
     /// A shadow ray leaving its centre along `dir`.
@@ -328,8 +363,10 @@ impl Patches {
         Ok(Patches { faces, fingerprint: hash, layouts })
     }
 
-    /// The face a camera ray's `hit` lands on and its parameters on the
-    /// shape's grid; `None` for shapes without faces.
+    /// The face a camera ray's `hit` lands on and where on it: for grid
+    /// faces its parameters on the shape's grid, for mesh faces its
+    /// barycentrics in the face's triangle; `None` for shapes without
+    /// faces.
     #[must_use]
     pub fn face_at(&self, scene: &Scene, hit: &Hit) -> Option<(usize, Vec2)> {
         let shape = hit.shape as usize;
@@ -360,10 +397,23 @@ impl Patches {
                 let n_t = n[t];
                 let index = sub_triangle_at(n_t, bary) as u32;
                 let side = if hit.front { 0 } else { n_t * n_t };
-                Some(((first[t] + side + index) as usize, Vec2::ZERO))
+                let face = (first[t] + side + index) as usize;
+                let Extent::Triangle([a, b, c]) = self.faces[face].extent else { return None };
+                Some((face, barycentric(hit.p, a, b, c)))
             }
             _ => None,
         }
+    }
+
+    /// Where grid face `face` lies on its shape's grid; `None` for mesh
+    /// faces.
+    #[must_use]
+    pub fn cell(&self, face: usize) -> Option<Cell> {
+        let Layout::Grid { nu, nv, first, wrap } = self.layouts[self.faces[face].shape as usize] else { return None };
+        let k = face as u32 - first;
+        let back = k >= nu * nv;
+        let (base, k) = if back { (first + nu * nv, k - nu * nv) } else { (first, k) };
+        Some(Cell { nu, nv, wrap, first, back, base, i: k % nu, j: k / nu })
     }
 
     /// `values` (one per face) at parameters `st` of `face`: on a grid,
@@ -372,38 +422,71 @@ impl Patches {
     /// phi); on a mesh, the face's own.
     #[must_use]
     pub fn interpolate(&self, values: &[Rgb], face: usize, st: Vec2) -> Rgb {
-        let Layout::Grid { nu, nv, first, wrap } = &self.layouts[self.faces[face].shape as usize] else {
-            return values[face];
-        };
-        let (nu, nv) = (*nu as i64, *nv as i64);
-        let base = i64::from(*first) + if (face as i64 - i64::from(*first)) >= nu * nv { nu * nv } else { 0 };
-        let x = st.x * nu as f32 - 0.5;
-        let y = st.y * nv as f32 - 0.5;
-        let (x0, y0) = (x.floor(), y.floor());
-        let (fx, fy) = (x - x0, y - y0);
-        let at = |i: i64, j: i64| {
-            let i = i.clamp(0, nu - 1);
-            let j = if *wrap { j.rem_euclid(nv) } else { j.clamp(0, nv - 1) };
-            values[(base + j * nu + i) as usize]
-        };
-        let (i, j) = (x0 as i64, y0 as i64);
-        at(i, j) * ((1.0 - fx) * (1.0 - fy))
-            + at(i + 1, j) * (fx * (1.0 - fy))
-            + at(i, j + 1) * ((1.0 - fx) * fy)
-            + at(i + 1, j + 1) * (fx * fy)
+        let Some(c) = self.cell(face) else { return values[face] };
+        bilinear(c.nu, c.nv, c.wrap, st, |i, j| values[(c.base + j * c.nu + i) as usize])
+    }
+
+    /// The faces beside grid face `face` on the same side (up to four;
+    /// none for mesh faces).
+    #[must_use]
+    pub fn neighbours(&self, face: usize) -> Vec<usize> {
+        let Some(c) = self.cell(face) else { return Vec::new() };
+        let (i, j) = (i64::from(c.i), i64::from(c.j));
+        let (nu, nv) = (i64::from(c.nu), i64::from(c.nv));
+        [(i - 1, j), (i + 1, j), (i, j - 1), (i, j + 1)]
+            .into_iter()
+            .filter_map(|(i, j)| {
+                let j = if c.wrap { j.rem_euclid(nv) } else { j };
+                ((0..nu).contains(&i) && (0..nv).contains(&j)).then(|| (i64::from(c.base) + j * nu + i) as usize)
+            })
+            .filter(|&n| n != face)
+            .collect()
     }
 }
 
-impl Patches {
-    /// Whether parameters `st` of `face` lie within 4 % of a patch's width
-    /// of its edge (to draw the patches; grids only).
-    #[must_use]
-    pub fn near_edge(&self, face: usize, st: Vec2) -> bool {
-        let Layout::Grid { nu, nv, .. } = &self.layouts[self.faces[face].shape as usize] else { return false };
-        let (fx, fy) = ((st.x * *nu as f32).fract(), (st.y * *nv as f32).fract());
-        let near = |f: f32| !(0.04..=0.96).contains(&f);
-        near(fx) || near(fy)
-    }
+/// A grid face's place: its shape's grid of `nu` x `nv` faces per side
+/// (wrapping in v around a sphere), the side's first face, and the
+/// face's column `i` and row `j`.
+#[derive(Debug, Clone, Copy)]
+pub struct Cell {
+    /// Faces along the first parameter.
+    pub nu: u32,
+    /// Faces along the second.
+    pub nv: u32,
+    /// Whether the second wraps (a sphere's phi).
+    pub wrap: bool,
+    /// The shape's first face (its front side's).
+    pub first: u32,
+    /// Whether the face is on the back side.
+    pub back: bool,
+    /// The side's first face.
+    pub base: u32,
+    /// Column.
+    pub i: u32,
+    /// Row.
+    pub j: u32,
+}
+
+/// Bilinear interpolation at parameters `st` in [0, 1)^2 of values given
+/// at the centres of an `nu` x `nv` grid of cells by `at(i, j)`: clamped
+/// at the edges, wrapping in j when `wrap`.
+#[must_use]
+pub fn bilinear(nu: u32, nv: u32, wrap: bool, st: Vec2, at: impl Fn(u32, u32) -> Rgb) -> Rgb {
+    let (nu, nv) = (i64::from(nu), i64::from(nv));
+    let x = st.x * nu as f32 - 0.5;
+    let y = st.y * nv as f32 - 0.5;
+    let (x0, y0) = (x.floor(), y.floor());
+    let (fx, fy) = (x - x0, y - y0);
+    let value = |i: i64, j: i64| {
+        let i = i.clamp(0, nu - 1);
+        let j = if wrap { j.rem_euclid(nv) } else { j.clamp(0, nv - 1) };
+        at(i as u32, j as u32)
+    };
+    let (i, j) = (x0 as i64, y0 as i64);
+    value(i, j) * ((1.0 - fx) * (1.0 - fy))
+        + value(i + 1, j) * (fx * (1.0 - fy))
+        + value(i, j + 1) * ((1.0 - fx) * fy)
+        + value(i + 1, j + 1) * (fx * fy)
 }
 
 /// Patches across a length: no wider than `size`, at least one (and at
@@ -425,7 +508,10 @@ fn zones(radius: f32, size: f32) -> u32 {
 /// emission (emitters emit from their front).
 fn back(f: &Face) -> Face {
     let mut corners = f.corners;
-    corners.reverse();
+    // A triangle's repeated last corner stays last (the form factor reads
+    // its first three).
+    let n = if matches!(f.extent, Extent::Triangle(_)) { 3 } else { 4 };
+    corners[..n].reverse();
     Face { normal: -f.normal, emission: Rgb::ZERO, corners, ..*f }
 }
 

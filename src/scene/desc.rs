@@ -257,11 +257,22 @@ pub struct RadiosityDesc {
     pub threshold: f64,
     /// Shadow rays per form factor.
     pub samples: u32,
+    /// Elements per side of a face refined at a shadow boundary (1: none).
+    pub subdivide: u32,
+    /// Luminance contrast with a neighbouring face that refines a face.
+    pub contrast: f64,
 }
 
 impl Default for RadiosityDesc {
     fn default() -> Self {
-        RadiosityDesc { patch_size: None, max_shots: 100_000, threshold: 0.01, samples: 16 }
+        RadiosityDesc {
+            patch_size: None,
+            max_shots: 100_000,
+            threshold: 0.01,
+            samples: 16,
+            subdivide: 3,
+            contrast: 0.2,
+        }
     }
 }
 

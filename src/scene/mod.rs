@@ -16,6 +16,7 @@
 
 pub mod build;
 pub mod desc;
+pub mod mesh;
 mod obj;
 mod settings;
 mod validate;

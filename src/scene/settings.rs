@@ -268,7 +268,21 @@ pub(super) fn radiosity_settings(
     if !(1..=4096).contains(&r.samples) {
         return Err(ctx.err(&at("samples"), format!("must lie in 1 to 4096, not {}", r.samples)));
     }
-    Ok(RadiositySettings { patch_size, max_shots: r.max_shots, threshold: r.threshold, samples: r.samples, seed })
+    if !(1..=16).contains(&r.subdivide) {
+        return Err(ctx.err(&at("subdivide"), format!("must lie in 1 to 16, not {}", r.subdivide)));
+    }
+    if !(r.contrast > 0.0 && r.contrast <= 1.0) {
+        return Err(ctx.err(&at("contrast"), format!("must lie in (0, 1], not {}", r.contrast)));
+    }
+    Ok(RadiositySettings {
+        patch_size,
+        max_shots: r.max_shots,
+        threshold: r.threshold,
+        samples: r.samples,
+        subdivide: r.subdivide,
+        contrast: r.contrast,
+        seed,
+    })
 }
 
 /// `[sppm]`; `bounds` give the default volume radius.

@@ -63,6 +63,13 @@ impl Camera {
         }
     }
 
+    /// The same camera with its image mirrored left to right (its right
+    /// turned to the left: a left-handed camera frame).
+    #[must_use]
+    pub fn mirrored(self) -> Self {
+        Camera { right: -self.right, ..self }
+    }
+
     /// The same camera made orthographic: parallel rays along the view
     /// direction from a film `width` scene units wide (its height follows
     /// the image's aspect), centred on the position.
@@ -262,6 +269,22 @@ mod tests {
         let film = cam.project(p).unwrap();
         let back = cam.ray(film, Vec2::ZERO);
         assert!(back.dir.cross((p - back.origin).normalize()).length() < 1e-5);
+    }
+
+    /// A mirrored camera sees at film x what the plain one sees at
+    /// width - x, and projects back consistently (the light tracer's
+    /// splats land where its rays leave).
+    #[test]
+    fn a_mirrored_camera_swaps_left_and_right() {
+        let plain = Camera::new(Vec3::new(0.3, 0.1, 5.0), Vec3::ZERO, Vec3::Y, 40.0, 0.0, 5.0, 200, 100);
+        let mirrored = plain.clone().mirrored();
+        for film in [Vec2::new(10.0, 20.0), Vec2::new(150.5, 80.0)] {
+            let a = mirrored.ray(film, Vec2::ZERO);
+            let b = plain.ray(Vec2::new(200.0 - film.x, film.y), Vec2::ZERO);
+            assert!((a.dir - b.dir).length() < 1e-6 && (a.origin - b.origin).length() < 1e-6);
+            let back = mirrored.project(a.at(2.0)).unwrap();
+            assert!((back - film).length() < 1e-3, "{back} vs {film}");
+        }
     }
 
     #[test]

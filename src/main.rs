@@ -6,7 +6,7 @@
 
 mod cli;
 
-use cli::args::{Cli, CompareCli, MergeCli, parse_args};
+use cli::args::{Cli, CompareCli, ConvertCli, MergeCli, parse_args};
 use photon_render::error::Result;
 use std::process::ExitCode;
 
@@ -44,6 +44,12 @@ fn main() -> ExitCode {
     if args.get(1).is_some_and(|a| a == "merge") {
         return match parse_args::<MergeCli>(&args[1..]) {
             Ok(cli) => finish(cli::merge::merge(&cli)),
+            Err(code) => code,
+        };
+    }
+    if args.get(1).is_some_and(|a| a == "convert") {
+        return match parse_args::<ConvertCli>(&args[1..]) {
+            Ok(cli) => finish(cli::convert::convert(&cli)),
             Err(code) => code,
         };
     }

@@ -11,6 +11,9 @@
 //! - `tent-2x2`: smallpt's filter: the pixel split into 2 x 2 subpixels,
 //!   one chosen uniformly, then a tent of half-width one subpixel about
 //!   its centre: per axis, offsets in [-3/4, 3/4).
+//! - `gaussian`: pbrt's, separable, per axis exp(-x^2 / 2 sigma^2) less
+//!   its value at the radius, zero beyond it; offsets by inverting its
+//!   closed-form distribution (erf) by bisection.
 
 use crate::math::Vec2;
 
@@ -26,6 +29,52 @@ pub enum PixelFilter {
     },
     /// smallpt's 2 x 2 subpixel tents.
     Tent2x2,
+    /// A truncated Gaussian, shifted to reach zero at its radius.
+    Gaussian {
+        /// Radius in pixels (> 0).
+        radius: f32,
+        /// Standard deviation in pixels (> 0).
+        sigma: f32,
+    },
+}
+
+/// The error function (Abramowitz and Stegun 7.1.26: within 1.5e-7).
+fn erf(x: f64) -> f64 {
+    let t = 1.0 / (1.0 + 0.327_591_1 * x.abs());
+    let poly =
+        t * (0.254_829_592 + t * (-0.284_496_736 + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+    let y = 1.0 - poly * (-x * x).exp();
+    if x >= 0.0 { y } else { -y }
+}
+
+/// The Gaussian filter along one axis: its value at `x` (unnormalised),
+/// and its integral from -radius to `x`.
+fn gaussian_axis(x: f64, radius: f64, sigma: f64) -> (f64, f64) {
+    let floor = (-radius * radius / (2.0 * sigma * sigma)).exp();
+    let x = x.clamp(-radius, radius);
+    let value = ((-x * x / (2.0 * sigma * sigma)).exp() - floor).max(0.0);
+    let s2 = sigma * std::f64::consts::SQRT_2;
+    let integral =
+        sigma * (std::f64::consts::PI / 2.0).sqrt() * (erf(x / s2) - erf(-radius / s2)) - floor * (x + radius);
+    (value, integral)
+}
+
+/// An offset along one axis of the Gaussian filter from a uniform `u`:
+/// the inverse of its distribution, by bisection.
+fn gaussian_offset(u: f32, radius: f32, sigma: f32) -> f32 {
+    let (r, s) = (f64::from(radius), f64::from(sigma));
+    let total = gaussian_axis(r, r, s).1;
+    let goal = f64::from(u) * total;
+    let (mut lo, mut hi) = (-r, r);
+    for _ in 0..48 {
+        let mid = 0.5 * (lo + hi);
+        if gaussian_axis(mid, r, s).1 < goal {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    (0.5 * (lo + hi)) as f32
 }
 
 /// A tent offset of half-width 1 from a uniform `u` (inverse CDF).
@@ -50,6 +99,9 @@ impl PixelFilter {
                 };
                 Vec2::new(axis(u.x), axis(u.y))
             }
+            PixelFilter::Gaussian { radius, sigma } => {
+                Vec2::new(gaussian_offset(u.x, radius, sigma), gaussian_offset(u.y, radius, sigma))
+            }
         }
     }
 
@@ -61,6 +113,7 @@ impl PixelFilter {
             PixelFilter::Box => 0.5,
             PixelFilter::Tent { radius } => radius,
             PixelFilter::Tent2x2 => 0.75,
+            PixelFilter::Gaussian { radius, .. } => radius,
         }
     }
 
@@ -90,6 +143,14 @@ impl PixelFilter {
                 let axis = |x: f32| 0.5 * (tent(x + 0.25, 0.5) + tent(x - 0.25, 0.5));
                 axis(d.x) * axis(d.y)
             }
+            PixelFilter::Gaussian { radius, sigma } => {
+                let (r, s) = (f64::from(radius), f64::from(sigma));
+                let total = gaussian_axis(r, r, s).1;
+                let axis = |x: f32| {
+                    if x.abs() > radius { 0.0 } else { gaussian_axis(f64::from(x), r, s).0 / total }
+                };
+                (axis(d.x) * axis(d.y)) as f32
+            }
         }
     }
 }
@@ -110,6 +171,8 @@ mod tests {
             PixelFilter::Tent { radius: 1.0 },
             PixelFilter::Tent { radius: 2.0 },
             PixelFilter::Tent2x2,
+            PixelFilter::Gaussian { radius: 1.5, sigma: 0.5 },
+            PixelFilter::Gaussian { radius: 1.0, sigma: 2.0 },
         ] {
             let extent = filter.radius();
             let (bins, n) = (40usize, 200_000usize);

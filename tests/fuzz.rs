@@ -5,7 +5,9 @@
 //! readers, which return a mesh, a BRDF or a message. A panic anywhere
 //! fails the test with the input that caused it. One scene in
 //! `RENDER_EVERY` that loads is also rendered, tiny, which must not panic
-//! either. The mutator is seeded: a failure reproduces.
+//! either. The shipped pbrt-v4 scenes (and the files they include) go
+//! through the pbrt reader the same way, strictly and leniently. The
+//! mutator is seeded: a failure reproduces.
 //!
 //! The case counts are sized to run in about 20 s on a 2-core machine.
 
@@ -262,6 +264,67 @@ fn mutated_scenes_load_or_fail_with_a_located_error() {
         }
     }
     eprintln!("{loaded} mutated scenes loaded, {rendered} rendered");
+    assert!(loaded > 100 && rendered > 10, "the mutations should not all be fatal");
+}
+
+#[test]
+fn mutated_pbrt_scenes_load_or_fail_with_a_located_error() {
+    let source = common::root().join("scenes/pbrt");
+    let mut scenes: Vec<_> = std::fs::read_dir(&source)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "pbrt"))
+        .collect();
+    scenes.sort();
+    let dir = tempfile::tempdir().unwrap();
+    let (mut loaded, mut rendered) = (0u64, 0u64);
+    for (si, original) in scenes.iter().enumerate() {
+        let text = std::fs::read_to_string(original).unwrap();
+        let path = dir.path().join(original.file_name().unwrap());
+        for case in 0..CASES_PER_SCENE {
+            // The included files, fresh, or one of them mutated too.
+            let mut rng = Rng::new(100 + si as u64, Pass::Test, case, 0);
+            for other in &scenes {
+                let mut t = std::fs::read_to_string(other).unwrap();
+                if other != original && rng.below(4) == 0 {
+                    t = mutate(&t, &mut rng);
+                }
+                std::fs::write(dir.path().join(other.file_name().unwrap()), t).unwrap();
+            }
+            let mut mutated = text.clone();
+            for _ in 0..=rng.below(3) {
+                mutated = mutate(&mutated, &mut rng);
+            }
+            let o = Overrides { lenient: rng.below(2) == 0, ..Overrides::default() };
+            let result = catch_unwind(AssertUnwindSafe(|| build::parse_pbrt(&path, &mutated, &o)));
+            let Ok(result) = result else {
+                panic!("the pbrt reader panicked on this mutation of {}:\n{mutated}", original.display())
+            };
+            match result {
+                Ok(_) => {
+                    loaded += 1;
+                    if loaded % RENDER_EVERY == 0 {
+                        rendered += 1;
+                        let tiny = Overrides { width: Some(4), height: Some(3), spp: Some(1), ..o.clone() };
+                        let outcome = catch_unwind(AssertUnwindSafe(|| {
+                            let scene = build::parse_pbrt(&path, &mutated, &tiny)?;
+                            photon_render::render::render_scene(&scene.scene, &scene.settings).map(|_| ())
+                        }));
+                        assert!(outcome.is_ok(), "rendering panicked on:\n{mutated}");
+                    }
+                }
+                Err(Error::Scene { file, at, msg }) => {
+                    assert!(file.starts_with(dir.path()), "{}: {msg}", file.display());
+                    assert!(!msg.is_empty() && !msg.contains('\n'), "{msg}");
+                    if let Some(at) = at {
+                        assert!(at.line >= 1, "line {} of {msg}", at.line);
+                    }
+                }
+                Err(e) => panic!("not a scene error: {e}\nfor:\n{mutated}"),
+            }
+        }
+    }
+    eprintln!("{loaded} mutated pbrt scenes loaded, {rendered} rendered");
     assert!(loaded > 100 && rendered > 10, "the mutations should not all be fatal");
 }
 

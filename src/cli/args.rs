@@ -14,13 +14,14 @@ use std::process::ExitCode;
     about,
     after_help = "Other commands:\n  photon-render compare IMAGE REFERENCE   errors of an image against a reference \
                   (docs/metrics.md)\n  photon-render merge PART... -o OUT      add partial renders (--pass-range) into \
-                  one image\n\nExit status: 0 success; 2 bad command line, scene, output path or input \
+                  one image\n  photon-render convert SCENE.pbrt -o OUT.toml  write a pbrt-v4 scene as a TOML scene\n\nExit status: 0 success; 2 bad command line, scene, output path or input \
                   image; 1 any other failure."
 )]
 pub struct Cli {
-    /// The scene file (TOML).
+    /// The scene file (TOML, or pbrt-v4 by its .pbrt extension).
     pub scene: PathBuf,
-    /// Output image (.png or .exr); may repeat. Default: SCENE-STEM.png here.
+    /// Output image (.png or .exr); may repeat. Default: a pbrt Film's
+    /// "filename", else SCENE-STEM.png here.
     #[arg(short = 'o', long = "output", value_name = "OUT")]
     pub outputs: Vec<PathBuf>,
     /// Samples per pixel.
@@ -109,6 +110,10 @@ pub struct Cli {
     /// No progress bars or notes (warnings still print).
     #[arg(long)]
     pub quiet: bool,
+    /// Read a pbrt scene with stated substitutes (one warning per kind) for
+    /// what has no equivalent here, instead of refusing it.
+    #[arg(long)]
+    pub lenient: bool,
 }
 
 /// A photon map to draw.
@@ -141,6 +146,26 @@ pub struct CompareCli {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `photon-render convert`: a pbrt-v4 scene written as the TOML scene it
+/// renders as.
+#[derive(Debug, Parser)]
+#[command(name = "photon-render convert", bin_name = "photon-render convert", version)]
+pub struct ConvertCli {
+    /// The pbrt-v4 scene (.pbrt).
+    pub scene: PathBuf,
+    /// The TOML scene to write (its mesh and data files are named relative
+    /// to it, in place).
+    #[arg(short = 'o', long = "output", value_name = "OUT", required = true)]
+    pub output: PathBuf,
+    /// Convert what has no equivalent here into a stated substitute (listed
+    /// in the file's head and on stderr) instead of refusing it.
+    #[arg(long)]
+    pub lenient: bool,
+    /// No notes.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// `photon-render merge`: partial renders (`--pass-range`) added into one

@@ -32,10 +32,14 @@ use std::time::Instant;
 pub fn run(cli: &Cli) -> Result<()> {
     let start = Instant::now();
     let counts = photon_counts(cli)?;
-    let scene::Loaded { scene, settings, source_hash } = load(cli, &counts)?;
+    let scene::Loaded { scene, settings, source_hash, default_output: asked } = load(cli, &counts)?;
     let load_seconds = start.elapsed().as_secs_f64();
 
-    let outputs = if cli.outputs.is_empty() { vec![default_output(&cli.scene)] } else { cli.outputs.clone() };
+    let outputs = if cli.outputs.is_empty() {
+        vec![asked.unwrap_or_else(|| default_output(&cli.scene))]
+    } else {
+        cli.outputs.clone()
+    };
     let (runs, sheets) = image_runs(&counts, settings.photons.global, settings.photons.caustic, &outputs);
     check_outputs(cli, &scene, &runs, &sheets)?;
     let plan = Plan::of(cli, &settings, &scene.image, &runs)?;
@@ -111,6 +115,7 @@ fn load(cli: &Cli, counts: &PhotonCounts) -> Result<scene::Loaded> {
         global_photons: counts.global,
         caustic_photons: counts.caustic,
         k: cli.k,
+        lenient: cli.lenient,
     };
     let loaded = scene::load(&cli.scene, &overrides)?;
     let (scene, settings) = (&loaded.scene, &loaded.settings);

@@ -7,7 +7,10 @@
 //! validation errors carry the key's path (`shapes[3].radius`), which is
 //! looked up in toml's spanned document tree.
 
-use super::desc::{CameraDesc, LightDesc, MaterialDesc, MediumDesc, RotateDesc, ScaleDesc, SceneDesc, ShapeDesc, V3};
+use super::desc::{
+    CameraDesc, LightDesc, MaterialDesc, Matrix, MediumDesc, RotateDesc, ScaleDesc, SceneDesc, ShapeDesc, V3,
+};
+use super::mesh::{self, MeshParts};
 use super::obj::load_obj;
 use super::settings::{
     Overrides, apply_overrides, photon_settings, radiosity_settings, render_settings, sppm_settings,
@@ -35,12 +38,48 @@ use toml::de::DeTable;
 /// # Errors
 /// Any problem with the file or what it names, with its location.
 pub fn load(path: &Path, overrides: &Overrides) -> Result<Loaded> {
+    if super::pbrt::is_pbrt(path) {
+        return load_pbrt(path, overrides);
+    }
     let text = std::fs::read_to_string(path).map_err(|e| Error::Scene {
         file: path.to_path_buf(),
         at: None,
         msg: format!("cannot read scene: {e}"),
     })?;
     parse(path, &text, overrides)
+}
+
+/// Load a pbrt-v4 scene: converted to the TOML scene `photon-render
+/// convert` would write (so both render the same pixels), then built as
+/// any; what the conversion changed becomes the scene's warnings, and
+/// the Film's file name the default output.
+///
+/// # Errors
+/// As [`super::pbrt::read`], or a converted value the scene refuses
+/// (named by its key; the converted text has no lines to point at).
+pub fn load_pbrt(path: &Path, overrides: &Overrides) -> Result<Loaded> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Scene {
+        file: path.to_path_buf(),
+        at: None,
+        msg: format!("cannot read scene: {e}"),
+    })?;
+    parse_pbrt(path, &text, overrides)
+}
+
+/// [`load_pbrt`] of the text `pbrt` of the file at `path`.
+///
+/// # Errors
+/// As [`load_pbrt`].
+pub fn parse_pbrt(path: &Path, pbrt: &str, overrides: &Overrides) -> Result<Loaded> {
+    let converted = super::pbrt::convert_text(path, pbrt, overrides.lenient)?;
+    let text = super::pbrt::to_toml(&converted, path)?;
+    let mut loaded = parse(path, &text, overrides).map_err(|e| match e {
+        Error::Scene { file, msg, .. } => Error::Scene { file, at: None, msg: format!("as converted: {msg}") },
+        other => other,
+    })?;
+    loaded.scene.warnings.splice(0..0, converted.changes);
+    loaded.default_output = converted.output.map(std::path::PathBuf::from);
+    Ok(loaded)
 }
 
 /// Build a scene from its text; `path` names it in errors and anchors
@@ -123,6 +162,9 @@ pub struct Loaded {
     /// A fingerprint of the scene file's text and of every file it names
     /// (what partial renders must share to be merged).
     pub source_hash: u64,
+    /// Where the file asks its image to be written, if it does (a pbrt
+    /// Film's "filename").
+    pub default_output: Option<std::path::PathBuf>,
 }
 
 fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Loaded> {
@@ -227,7 +269,7 @@ fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Loaded> {
         sppm,
         radiosity,
     };
-    Ok(Loaded { scene, settings, source_hash: 0 })
+    Ok(Loaded { scene, settings, source_hash: 0, default_output: None })
 }
 
 /// Append the `[[lights]]` and the background light (when it is not
@@ -422,6 +464,7 @@ fn camera(ctx: &Ctx, c: &CameraDesc, r: &ImageSettings) -> Result<Camera> {
         return Err(ctx.err(&at("near"), format!("must be >= 0, not {near}")));
     }
     let camera = Camera::new(position, look_at, up, fov, aperture, focus, r.width, r.height).with_near(near);
+    let camera = if c.mirror { camera.mirrored() } else { camera };
     match c.r#type.as_deref().unwrap_or("perspective") {
         "perspective" => {
             if c.width.is_some() {
@@ -564,9 +607,10 @@ fn shape_geometry(ctx: &Ctx, i: usize, sd: &ShapeDesc, dir: &Path, warnings: &mu
                 )
             })?)
         }
-        ShapeDesc::Mesh { file, scale, rotate, translate, .. } => {
+        ShapeDesc::Mesh { file, scale, rotate, translate, transform, .. } => {
             let (m, linear) =
                 placement(ctx, &[Key::Name("shapes"), Key::Index(i)], *scale, rotate.as_ref(), *translate)?;
+            let (m, linear) = general(ctx, &at("transform"), transform.as_ref(), m, linear)?;
             let path = dir.join(file);
             let (mesh, bad) =
                 load_obj(&path, m, linear).map_err(|msg| ctx.err(&at("file"), format!("{}: {msg}", path.display())))?;
@@ -578,7 +622,50 @@ fn shape_geometry(ctx: &Ctx, i: usize, sd: &ShapeDesc, dir: &Path, warnings: &mu
             }
             Geometry::Mesh(mesh)
         }
+        ShapeDesc::Triangles { positions, indices, normals, transform, .. } => {
+            let (m, linear) = general(ctx, &at("transform"), transform.as_ref(), Mat4::IDENTITY, Mat3::IDENTITY)?;
+            if indices.len() % 3 != 0 {
+                return Err(ctx.err(&at("indices"), format!("{} indices are not whole triangles", indices.len())));
+            }
+            let normals = normals.as_deref().unwrap_or_default();
+            if !normals.is_empty() && normals.len() != positions.len() {
+                return Err(ctx.err(
+                    &at("normals"),
+                    format!("{} normals for {} positions (one each, or none)", normals.len(), positions.len()),
+                ));
+            }
+            let parts = MeshParts {
+                positions: positions.iter().map(|&p| Vec3::from(p)).collect(),
+                normals: normals.iter().map(|&n| Vec3::from(n)).collect(),
+                triangles: indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
+            };
+            let (mesh, bad) = mesh::place(parts, m, linear).map_err(|msg| ctx.err(&at("indices"), msg))?;
+            if bad > 0 {
+                warnings.push(format!(
+                    "shapes[{i}]: {bad} vertex normals cannot be normalised; each is replaced by the mean of its faces' normals"
+                ));
+            }
+            Geometry::Mesh(mesh)
+        }
     })
+}
+
+/// `placed` (and its linear part) followed by the general `transform`, if
+/// any (row by row; the last row must be 0 0 0 1 and the rest invertible).
+fn general(ctx: &Ctx, at: &[Key], transform: Option<&Matrix>, placed: Mat4, linear: Mat3) -> Result<(Mat4, Mat3)> {
+    let Some(rows) = transform else { return Ok((placed, linear)) };
+    if rows.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(ctx.err(at, "every element must be a finite number"));
+    }
+    if rows[3] != [0.0, 0.0, 0.0, 1.0] {
+        return Err(ctx.err(at, "the last row must be [0, 0, 0, 1] (no projective transforms)"));
+    }
+    let m = Mat4::from_cols_array_2d(rows).transpose();
+    let l = Mat3::from_mat4(m);
+    if l.determinant().abs() < 1e-12 {
+        return Err(ctx.err(at, "the matrix is singular (it flattens the shape)"));
+    }
+    Ok((m * placed, l * linear))
 }
 
 fn light(ctx: &Ctx, i: usize, ld: &LightDesc) -> Result<Light> {

@@ -5,14 +5,14 @@
 //! point at the offending key). Every table denies unknown keys, so a typo is
 //! an error rather than a silently ignored setting.
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// A vector or point in scene units.
 pub type V3 = [f32; 3];
 
 /// The whole scene file.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SceneDesc {
     /// `[render]`.
@@ -44,7 +44,7 @@ pub struct SceneDesc {
 }
 
 /// `[render]`: every key has a default; command-line flags override them.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RenderDesc {
     /// "photon" or "path".
@@ -65,10 +65,12 @@ pub struct RenderDesc {
     pub background: V3,
     /// Medium filling all space outside closed shapes.
     pub medium: Option<String>,
-    /// "box", "tent" or "tent-2x2".
+    /// "box", "tent", "tent-2x2" or "gaussian".
     pub pixel_filter: String,
-    /// Half-width of the tent filter, in pixels.
+    /// Half-width of the tent filter, or the Gaussian's radius, in pixels.
     pub pixel_filter_radius: Option<f32>,
+    /// Standard deviation of the Gaussian filter, in pixels.
+    pub pixel_filter_sigma: Option<f32>,
     /// "sobol" or "independent".
     pub sampler: String,
 }
@@ -87,6 +89,7 @@ impl Default for RenderDesc {
             medium: None,
             pixel_filter: "box".into(),
             pixel_filter_radius: None,
+            pixel_filter_sigma: None,
             sampler: "sobol".into(),
         }
     }
@@ -94,7 +97,7 @@ impl Default for RenderDesc {
 
 /// `max_depth`: a count of scattering events, or the word "unlimited"
 /// (Russian roulette alone ends paths).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(untagged)]
 pub enum MaxDepthDesc {
     /// At most this many scattering events.
@@ -104,7 +107,7 @@ pub enum MaxDepthDesc {
 }
 
 /// `[camera]`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraDesc {
     /// Eye point.
@@ -129,6 +132,10 @@ pub struct CameraDesc {
     pub r#type: Option<String>,
     /// An orthographic camera's view width in scene units.
     pub width: Option<f32>,
+    /// Mirror the image left to right (a left-handed camera, as pbrt's
+    /// `LookAt` makes without a mirroring `Scale`).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub mirror: bool,
 }
 
 fn default_up() -> V3 {
@@ -139,7 +146,7 @@ fn default_fov() -> f32 {
 }
 
 /// `[photons]`: photon-mapping settings.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PhotonsDesc {
     /// Photons emitted for the global map.
@@ -214,7 +221,7 @@ impl Default for PhotonsDesc {
 }
 
 /// `[sppm]`: progressive photon mapping's settings.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SppmDesc {
     /// Photons emitted per pass for the surface map.
@@ -246,7 +253,7 @@ impl Default for SppmDesc {
 }
 
 /// `[radiosity]`: the radiosity solve's settings.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RadiosityDesc {
     /// Widest patch (default: a sixteenth of the bounding-box diagonal).
@@ -277,7 +284,7 @@ impl Default for RadiosityDesc {
 }
 
 /// `[materials.NAME]`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(tag = "type", deny_unknown_fields, rename_all = "kebab-case")]
 pub enum MaterialDesc {
     /// Lambertian.
@@ -365,7 +372,7 @@ pub enum MaterialDesc {
 }
 
 /// `[media.NAME]`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(tag = "type", deny_unknown_fields, rename_all = "kebab-case")]
 pub enum MediumDesc {
     /// Constant coefficients, Henyey–Greenstein phase.
@@ -403,7 +410,7 @@ pub enum MediumDesc {
 /// `[[shapes]]`. The common keys (`material`, `emission`, `interior`) are
 /// spelled out in each variant because serde cannot deny unknown keys
 /// across a flattened struct.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(tag = "type", deny_unknown_fields, rename_all = "kebab-case")]
 pub enum ShapeDesc {
     /// A sphere, front side outward.
@@ -446,6 +453,26 @@ pub enum ShapeDesc {
         /// Translation.
         #[serde(default)]
         translate: V3,
+        /// A general placement, applied after scale, rotate and translate.
+        transform: Option<Matrix>,
+        /// Material name.
+        material: String,
+        /// Emitted radiance (front side).
+        emission: Option<V3>,
+        /// Medium inside.
+        interior: Option<String>,
+    },
+    /// A triangle mesh written out in the scene.
+    Triangles {
+        /// Vertex positions.
+        positions: Vec<V3>,
+        /// Three vertex indices (0-based) per triangle, counter-clockwise
+        /// seen from the front.
+        indices: Vec<u32>,
+        /// Vertex normals (one per position), for smooth shading.
+        normals: Option<Vec<V3>>,
+        /// A placement of the positions.
+        transform: Option<Matrix>,
         /// Material name.
         material: String,
         /// Emitted radiance (front side).
@@ -455,6 +482,10 @@ pub enum ShapeDesc {
     },
 }
 
+/// A 4x4 matrix, row by row (points are columns: p' = M p, the last row
+/// 0 0 0 1).
+pub type Matrix = [[f32; 4]; 4];
+
 impl ShapeDesc {
     /// The keys every shape has: material, emission, interior.
     #[must_use]
@@ -462,13 +493,14 @@ impl ShapeDesc {
         match self {
             ShapeDesc::Sphere { material, emission, interior, .. }
             | ShapeDesc::Quad { material, emission, interior, .. }
-            | ShapeDesc::Mesh { material, emission, interior, .. } => (material, *emission, interior.as_deref()),
+            | ShapeDesc::Mesh { material, emission, interior, .. }
+            | ShapeDesc::Triangles { material, emission, interior, .. } => (material, *emission, interior.as_deref()),
         }
     }
 }
 
 /// A mesh's scale: one number or one per axis.
-#[derive(Debug, Clone, Copy, Deserialize)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
 #[serde(untagged)]
 pub enum ScaleDesc {
     /// The same on every axis.
@@ -495,7 +527,7 @@ impl ScaleDesc {
 }
 
 /// A rotation of `degrees` about `axis`.
-#[derive(Debug, Clone, Copy, Deserialize)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RotateDesc {
     /// Rotation axis (any length but zero).
@@ -505,7 +537,7 @@ pub struct RotateDesc {
 }
 
 /// `[[lights]]`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(tag = "type", deny_unknown_fields, rename_all = "kebab-case")]
 pub enum LightDesc {
     /// Isotropic point light.

@@ -18,6 +18,7 @@ pub mod build;
 pub mod desc;
 pub mod mesh;
 mod obj;
+pub mod pbrt;
 mod settings;
 mod validate;
 

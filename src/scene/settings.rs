@@ -57,6 +57,9 @@ pub struct Overrides {
     pub caustic_photons: Option<u64>,
     /// `--k`.
     pub k: Option<u32>,
+    /// `--lenient`: read a pbrt scene with stated substitutes for what
+    /// has no equivalent here, rather than refuse it.
+    pub lenient: bool,
 }
 
 pub(super) fn apply_overrides(desc: &mut SceneDesc, o: &Overrides) -> BTreeSet<&'static str> {
@@ -139,14 +142,25 @@ pub(super) fn render_settings(ctx: &Ctx, r: &RenderDesc) -> Result<RenderParts> 
     let spp = ctx.count(&at("spp"), r.spp, 1, MAX_SPP)?;
     let max_depth = depth(ctx, &at("max_depth"), &r.max_depth)?;
     let radius = r.pixel_filter_radius.map(|v| ctx.positive(&at("pixel_filter_radius"), v)).transpose()?;
-    let filters =
-        [("box", PixelFilter::Box), ("tent", PixelFilter::Tent { radius: 1.0 }), ("tent-2x2", PixelFilter::Tent2x2)];
+    let sigma = r.pixel_filter_sigma.map(|v| ctx.positive(&at("pixel_filter_sigma"), v)).transpose()?;
+    let filters = [
+        ("box", PixelFilter::Box),
+        ("tent", PixelFilter::Tent { radius: 1.0 }),
+        ("tent-2x2", PixelFilter::Tent2x2),
+        ("gaussian", PixelFilter::Gaussian { radius: 1.5, sigma: 0.5 }),
+    ];
     let pixel_filter = match ctx.one_of(&at("pixel_filter"), &r.pixel_filter, &filters, &[])? {
         PixelFilter::Tent { .. } => PixelFilter::Tent { radius: radius.unwrap_or(1.0) },
+        PixelFilter::Gaussian { .. } => {
+            PixelFilter::Gaussian { radius: radius.unwrap_or(1.5), sigma: sigma.unwrap_or(0.5) }
+        }
         other => other,
     };
-    if radius.is_some() && !matches!(pixel_filter, PixelFilter::Tent { .. }) {
-        return Err(ctx.err(&at("pixel_filter_radius"), "only the \"tent\" filter takes a radius"));
+    if radius.is_some() && !matches!(pixel_filter, PixelFilter::Tent { .. } | PixelFilter::Gaussian { .. }) {
+        return Err(ctx.err(&at("pixel_filter_radius"), "only the \"tent\" and \"gaussian\" filters take a radius"));
+    }
+    if sigma.is_some() && !matches!(pixel_filter, PixelFilter::Gaussian { .. }) {
+        return Err(ctx.err(&at("pixel_filter_sigma"), "only the \"gaussian\" filter takes a sigma"));
     }
     let sampler = ctx.one_of(
         &at("sampler"),

@@ -1,0 +1,1419 @@
+//! pbrt-v4 directives into this renderer's scene description: the
+//! graphics state (transform, orientation, material, area light, media,
+//! `Attribute` defaults) pushed and popped by `AttributeBegin` /
+//! `AttributeEnd`, named coordinate systems, named materials, media and
+//! constant textures, object instances flattened, and each camera, light,
+//! shape and material mapped to its equivalent here with pbrt-v4's
+//! radiometric conventions (see `spectrum.rs`, and the scale and power
+//! rules beside each light). What has no equivalent is refused with its
+//! location, or, when reading leniently, replaced by a stated substitute
+//! and listed in [`Converted::changes`].
+
+use super::params::Params;
+use super::parser::{Arg, Directive, Loc, Param};
+use super::spectrum::{self, Kind, Spectrum};
+use super::transform;
+use crate::error::Result;
+use crate::scene::desc::{
+    CameraDesc, LightDesc, MaterialDesc, MaxDepthDesc, MediumDesc, PhotonsDesc, RadiosityDesc, RenderDesc, SceneDesc,
+    ShapeDesc, SppmDesc, V3,
+};
+use glam::{DMat4, DVec3};
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+
+/// A pbrt scene converted.
+#[derive(Debug, Clone)]
+pub struct Converted {
+    /// The scene, as a TOML scene file would describe it.
+    pub desc: SceneDesc,
+    /// What the conversion approximated, substituted or left out, one line
+    /// each (empty when it is exact).
+    pub changes: Vec<String>,
+    /// The Film's "filename", if it names one.
+    pub output: Option<String>,
+}
+
+/// An area light as `AreaLightSource "diffuse"` left it.
+#[derive(Debug, Clone)]
+struct AreaLight {
+    /// Radiance, `scale` applied (linear sRGB).
+    l: DVec3,
+    /// pbrt's `power`, if given (W).
+    power: Option<f64>,
+    /// Where it was declared.
+    loc: Loc,
+}
+
+/// The graphics state `AttributeBegin` saves.
+#[derive(Debug, Clone)]
+struct State {
+    ctm: DMat4,
+    reverse: bool,
+    /// Our name of the current material.
+    material: String,
+    area: Option<AreaLight>,
+    inside: String,
+    outside: String,
+    /// `Attribute` defaults, by kind ("shape", "light", ...).
+    defaults: BTreeMap<String, Vec<Param>>,
+}
+
+/// A shape inside `ObjectBegin`, kept to be placed by each instance.
+#[derive(Debug, Clone)]
+struct Stored {
+    directive: Directive,
+    state: State,
+}
+
+/// What `Camera`, `Film`, `Sampler`, `Integrator` and `PixelFilter` said.
+#[derive(Debug, Default)]
+struct Options {
+    camera: Option<Directive>,
+    camera_ctm: DMat4,
+    camera_medium: String,
+    film: Option<Directive>,
+    sampler: Option<Directive>,
+    integrator: Option<Directive>,
+    filter: Option<Directive>,
+}
+
+struct Converter {
+    /// The top-level file's folder: file names in the description are
+    /// relative to it.
+    root: PathBuf,
+    lenient: bool,
+    changes: Vec<String>,
+    /// Kinds of things already listed as changed (each listed once).
+    listed: BTreeMap<String, usize>,
+    state: State,
+    stack: Vec<(State, Loc)>,
+    named_cs: HashMap<String, DMat4>,
+    options: Options,
+    in_world: bool,
+    materials: BTreeMap<String, MaterialDesc>,
+    /// pbrt material names to ours.
+    named_materials: HashMap<String, String>,
+    /// Constant spectrum textures (linear sRGB) and float textures.
+    spectrum_textures: HashMap<String, DVec3>,
+    float_textures: HashMap<String, f64>,
+    media: BTreeMap<String, MediumDesc>,
+    shapes: Vec<ShapeDesc>,
+    lights: Vec<LightDesc>,
+    background: DVec3,
+    objects: HashMap<String, Vec<Stored>>,
+    /// The object being defined, and its shapes so far.
+    defining: Option<(String, Vec<Stored>)>,
+}
+
+/// The default material: pbrt's `diffuse` of reflectance 0.5.
+const DEFAULT_MATERIAL: &str = "default";
+
+/// Convert `directives`, read from a file in the folder `root`.
+///
+/// # Errors
+/// Anything without an equivalent here (unless `lenient`), a malformed
+/// value, or a state error (an `AttributeEnd` without its `Begin`),
+/// located.
+pub fn convert(directives: &[Directive], root: &Path, lenient: bool) -> Result<Converted> {
+    let state = State {
+        ctm: DMat4::IDENTITY,
+        reverse: false,
+        material: DEFAULT_MATERIAL.into(),
+        area: None,
+        inside: String::new(),
+        outside: String::new(),
+        defaults: BTreeMap::new(),
+    };
+    let mut c = Converter {
+        root: root.to_path_buf(),
+        lenient,
+        changes: Vec::new(),
+        listed: BTreeMap::new(),
+        state,
+        stack: Vec::new(),
+        named_cs: HashMap::new(),
+        options: Options { camera_ctm: DMat4::IDENTITY, ..Options::default() },
+        in_world: false,
+        materials: BTreeMap::new(),
+        named_materials: HashMap::new(),
+        spectrum_textures: HashMap::new(),
+        float_textures: HashMap::new(),
+        media: BTreeMap::new(),
+        shapes: Vec::new(),
+        lights: Vec::new(),
+        background: DVec3::ZERO,
+        objects: HashMap::new(),
+        defining: None,
+    };
+    c.materials.insert(DEFAULT_MATERIAL.into(), MaterialDesc::Diffuse { albedo: [0.5; 3] });
+    for d in directives {
+        c.directive(d)?;
+    }
+    if let Some((name, _)) = &c.defining {
+        let loc = directives.last().map(|d| d.loc.clone());
+        if let Some(loc) = loc {
+            return Err(loc.err(format!("ObjectBegin \"{name}\" has no ObjectEnd")));
+        }
+    }
+    c.finish()
+}
+
+fn str_arg(d: &Directive, i: usize) -> &str {
+    match d.args.get(i) {
+        Some(Arg::Str(s)) => s,
+        _ => "",
+    }
+}
+
+fn numbers<const N: usize>(d: &Directive) -> [f64; N] {
+    let mut out = [0.0; N];
+    for (o, a) in out.iter_mut().zip(&d.args) {
+        if let Arg::Number(x) = a {
+            *o = *x;
+        }
+    }
+    out
+}
+
+fn v3(v: DVec3) -> V3 {
+    [v.x as f32, v.y as f32, v.z as f32]
+}
+
+/// Linear sRGB of a light's spectrum, normalised as pbrt-v4's lights do
+/// before their scale: rgb as given, anything else to luminance 1.
+fn illuminant_rgb(s: &Spectrum, loc: &Loc, what: &str) -> Result<DVec3> {
+    Ok(match s {
+        Spectrum::Rgb(rgb) => *rgb,
+        Spectrum::Blackbody(t) => spectrum::blackbody_rgb(*t),
+        Spectrum::Constant(_) => DVec3::ONE,
+        Spectrum::Samples(samples) => {
+            let rgb = spectrum::samples_rgb(samples, Kind::Illuminant);
+            let y = 0.2126 * rgb.x + 0.7152 * rgb.y + 0.0722 * rgb.z;
+            if y > 0.0 { rgb / y } else { DVec3::ZERO }
+        }
+        Spectrum::Named(name) if name.starts_with("stdillum-") || name == "illum-acesD60" => DVec3::ONE,
+        Spectrum::Named(name) => return Err(loc.err(format!("{what}: unknown named spectrum \"{name}\""))),
+        Spectrum::Texture(_) => return Err(loc.err(format!("{what}: a light's spectrum cannot be a texture"))),
+    })
+}
+
+impl Converter {
+    /// A file named `rel` in the file of `loc`, found as pbrt finds it,
+    /// as the description names it (relative to the top-level folder).
+    fn file_ref(&self, loc: &Loc, rel: &str) -> String {
+        let here = loc.file.parent().unwrap_or(Path::new("."));
+        let found = super::parser::resolve(rel, here, &self.root);
+        let base = super::absolute(if self.root.as_os_str().is_empty() { Path::new(".") } else { &self.root });
+        super::relative(&super::absolute(&found), &base).to_string_lossy().into_owned()
+    }
+
+    /// Refuse `msg` at `loc`, or (lenient) list it under `kind` once and go on.
+    fn unsupported(&mut self, loc: &Loc, kind: &str, msg: String) -> Result<()> {
+        if !self.lenient {
+            return Err(loc.err(format!("{msg} (--lenient renders without it)")));
+        }
+        let n = self.listed.entry(kind.to_string()).or_insert(0);
+        *n += 1;
+        if *n == 1 {
+            self.changes.push(format!("{}:{}:{}: {msg}", loc.file.display(), loc.at.line, loc.at.col));
+        }
+        Ok(())
+    }
+
+    /// List an approximation that is always made (not an error).
+    fn approximate(&mut self, kind: &str, loc: &Loc, msg: String) {
+        let n = self.listed.entry(kind.to_string()).or_insert(0);
+        *n += 1;
+        if *n == 1 {
+            self.changes.push(format!("{}:{}:{}: {msg}", loc.file.display(), loc.at.line, loc.at.col));
+        }
+    }
+
+    /// Report the parameters `p` did not read.
+    fn unused(&mut self, p: &Params) -> Result<()> {
+        for param in p.unused() {
+            let msg = format!("{}: parameter \"{} {}\" is not supported", p.what, param.ty, param.name);
+            self.unsupported(&param.loc, &format!("{} {}", p.what, param.name), msg)?;
+        }
+        Ok(())
+    }
+
+    /// The `Attribute` defaults for things of `kind`.
+    fn defaults(&self, kind: &str) -> Vec<Param> {
+        self.state.defaults.get(kind).cloned().unwrap_or_default()
+    }
+
+    fn world_only(&self, d: &Directive) -> Result<()> {
+        if self.in_world { Ok(()) } else { Err(d.loc.err(format!("{} before WorldBegin", d.name))) }
+    }
+
+    fn options_only(&self, d: &Directive) -> Result<()> {
+        if self.in_world {
+            Err(d.loc.err(format!("{} after WorldBegin (it belongs before it)", d.name)))
+        } else {
+            Ok(())
+        }
+    }
+
+    fn concat(&mut self, m: DMat4) {
+        self.state.ctm *= m;
+    }
+
+    fn directive(&mut self, d: &Directive) -> Result<()> {
+        match d.name.as_str() {
+            "Identity" => self.state.ctm = DMat4::IDENTITY,
+            "Translate" => self.concat(transform::translate(DVec3::from(numbers::<3>(d)))),
+            "Scale" => self.concat(transform::scale(DVec3::from(numbers::<3>(d)))),
+            "Rotate" => {
+                let [deg, x, y, z] = numbers::<4>(d);
+                let m =
+                    transform::rotate(deg, DVec3::new(x, y, z)).ok_or_else(|| d.loc.err("Rotate: the axis is zero"))?;
+                self.concat(m);
+            }
+            "LookAt" => {
+                let n = numbers::<9>(d);
+                let m = transform::look_at(
+                    DVec3::new(n[0], n[1], n[2]),
+                    DVec3::new(n[3], n[4], n[5]),
+                    DVec3::new(n[6], n[7], n[8]),
+                )
+                .ok_or_else(|| d.loc.err("LookAt: the eye is the point looked at, or up is along the view"))?;
+                self.concat(m);
+            }
+            "Transform" | "ConcatTransform" => {
+                let m = transform::from_numbers(&numbers::<16>(d));
+                if m.determinant() == 0.0 || !m.is_finite() {
+                    return Err(d.loc.err(format!("{}: the matrix is singular", d.name)));
+                }
+                if d.name == "Transform" {
+                    self.state.ctm = m;
+                } else {
+                    self.concat(m);
+                }
+            }
+            "CoordinateSystem" => {
+                self.named_cs.insert(str_arg(d, 0).to_string(), self.state.ctm);
+            }
+            "CoordSysTransform" => {
+                let name = str_arg(d, 0);
+                match self.named_cs.get(name) {
+                    Some(m) => self.state.ctm = *m,
+                    None => return Err(d.loc.err(format!("CoordSysTransform: no coordinate system \"{name}\""))),
+                }
+            }
+            "TransformTimes" | "ActiveTransform" => {
+                self.unsupported(&d.loc, &d.name, format!("{}: motion blur is not rendered", d.name))?;
+            }
+            "ReverseOrientation" => self.state.reverse = !self.state.reverse,
+            "AttributeBegin" | "TransformBegin" => self.stack.push((self.state.clone(), d.loc.clone())),
+            "AttributeEnd" | "TransformEnd" => {
+                let Some((state, _)) = self.stack.pop() else {
+                    return Err(d.loc.err(format!("{} without its {}", d.name, d.name.replace("End", "Begin"))));
+                };
+                self.state = state;
+            }
+            "Attribute" => {
+                let target = str_arg(d, 0);
+                if !["shape", "light", "material", "medium", "texture"].contains(&target) {
+                    return Err(d.loc.err(format!(
+                        "Attribute \"{target}\": the target is \"shape\", \"light\", \"material\", \"medium\" or \"texture\""
+                    )));
+                }
+                let list = self.state.defaults.entry(target.to_string()).or_default();
+                list.retain(|p| !d.params.iter().any(|q| q.name == p.name));
+                list.extend(d.params.iter().cloned());
+            }
+            "Option" => {
+                for p in &d.params {
+                    let msg = format!("Option \"{}\" is not supported", p.name);
+                    self.unsupported(&p.loc, "Option", msg)?;
+                }
+            }
+            "ColorSpace" => {
+                let name = str_arg(d, 0);
+                if !name.eq_ignore_ascii_case("srgb") {
+                    self.unsupported(
+                        &d.loc,
+                        "ColorSpace",
+                        format!("ColorSpace \"{name}\": rgb values are read as sRGB"),
+                    )?;
+                }
+            }
+            "Camera" => {
+                self.options_only(d)?;
+                self.options.camera = Some(d.clone());
+                self.options.camera_ctm = self.state.ctm;
+                self.options.camera_medium = self.state.outside.clone();
+                self.named_cs.insert("camera".into(), self.state.ctm.inverse());
+            }
+            "Film" => {
+                self.options_only(d)?;
+                self.options.film = Some(d.clone());
+            }
+            "Sampler" => {
+                self.options_only(d)?;
+                self.options.sampler = Some(d.clone());
+            }
+            "Integrator" => {
+                self.options_only(d)?;
+                self.options.integrator = Some(d.clone());
+            }
+            "PixelFilter" => {
+                self.options_only(d)?;
+                self.options.filter = Some(d.clone());
+            }
+            "Accelerator" => self.options_only(d)?,
+            "WorldBegin" => {
+                self.options_only(d)?;
+                self.in_world = true;
+                self.state.ctm = DMat4::IDENTITY;
+                self.named_cs.insert("world".into(), DMat4::IDENTITY);
+            }
+            "WorldEnd" => {}
+            "MakeNamedMaterial" => {
+                let name = str_arg(d, 0).to_string();
+                if self.named_materials.contains_key(&name) {
+                    return Err(d.loc.err(format!("MakeNamedMaterial: \"{name}\" is defined twice")));
+                }
+                let defaults = self.defaults("material");
+                let p = Params::new(format!("MakeNamedMaterial \"{name}\""), d.loc.clone(), &d.params, &defaults);
+                if !p.has("type") {
+                    return Err(d.loc.err(format!("MakeNamedMaterial \"{name}\": no \"string type\"")));
+                }
+                let ty = p.string("type", "")?;
+                let ours = self.material(&ty, &p, Some(&name))?;
+                self.unused(&p)?;
+                self.named_materials.insert(name, ours);
+            }
+            "Material" => {
+                let ty = str_arg(d, 0).to_string();
+                let defaults = self.defaults("material");
+                let p = Params::new(format!("Material \"{ty}\""), d.loc.clone(), &d.params, &defaults);
+                let ours = self.material(&ty, &p, None)?;
+                self.unused(&p)?;
+                self.state.material = ours;
+            }
+            "NamedMaterial" => {
+                let name = str_arg(d, 0);
+                match self.named_materials.get(name) {
+                    Some(ours) => self.state.material = ours.clone(),
+                    None => {
+                        return Err(d.loc.err(format!("NamedMaterial: no material \"{name}\" (MakeNamedMaterial)")));
+                    }
+                }
+            }
+            "Texture" => self.texture(d)?,
+            "MakeNamedMedium" => self.medium(d)?,
+            "MediumInterface" => {
+                let inside = str_arg(d, 0).to_string();
+                let outside = if d.args.len() > 1 { str_arg(d, 1).to_string() } else { inside.clone() };
+                for m in [&inside, &outside] {
+                    if !m.is_empty() && !self.media.contains_key(m) {
+                        return Err(d.loc.err(format!("MediumInterface: no medium \"{m}\" (MakeNamedMedium)")));
+                    }
+                }
+                self.state.inside = inside;
+                self.state.outside = outside;
+            }
+            "LightSource" => {
+                self.world_only(d)?;
+                self.light(d)?;
+            }
+            "AreaLightSource" => {
+                self.world_only(d)?;
+                self.area_light(d)?;
+            }
+            "Shape" => {
+                self.world_only(d)?;
+                if let Some((_, shapes)) = &mut self.defining {
+                    shapes.push(Stored { directive: d.clone(), state: self.state.clone() });
+                } else {
+                    let state = self.state.clone();
+                    self.shape(d, &state)?;
+                }
+            }
+            "ObjectBegin" => {
+                self.world_only(d)?;
+                if self.defining.is_some() {
+                    return Err(d.loc.err("ObjectBegin inside another ObjectBegin"));
+                }
+                let name = str_arg(d, 0).to_string();
+                if self.objects.contains_key(&name) {
+                    return Err(d.loc.err(format!("ObjectBegin: \"{name}\" is defined twice")));
+                }
+                self.stack.push((self.state.clone(), d.loc.clone()));
+                self.defining = Some((name, Vec::new()));
+            }
+            "ObjectEnd" => {
+                let Some((name, shapes)) = self.defining.take() else {
+                    return Err(d.loc.err("ObjectEnd without its ObjectBegin"));
+                };
+                self.objects.insert(name, shapes);
+                if let Some((state, _)) = self.stack.pop() {
+                    self.state = state;
+                }
+            }
+            "ObjectInstance" => {
+                self.world_only(d)?;
+                if self.defining.is_some() {
+                    return Err(d.loc.err("ObjectInstance inside ObjectBegin"));
+                }
+                let name = str_arg(d, 0);
+                let Some(shapes) = self.objects.get(name).cloned() else {
+                    return Err(d.loc.err(format!("ObjectInstance: no object \"{name}\" (ObjectBegin)")));
+                };
+                for s in shapes {
+                    let state = State { ctm: self.state.ctm * s.state.ctm, ..s.state };
+                    self.shape(&s.directive, &state)?;
+                }
+            }
+            other => return Err(d.loc.err(format!("unknown directive \"{other}\""))),
+        }
+        Ok(())
+    }
+
+    /// A reflectance parameter: rgb, a spectrum, a constant, or a
+    /// constant texture, as linear sRGB; `default` when absent.
+    fn reflectance(&mut self, p: &Params, name: &str, default: DVec3) -> Result<DVec3> {
+        let Some((s, loc)) = p.spectrum(name)? else { return Ok(default) };
+        Ok(match s {
+            Spectrum::Rgb(rgb) => rgb,
+            Spectrum::Constant(x) => DVec3::splat(x),
+            Spectrum::Samples(samples) => spectrum::samples_rgb(&samples, Kind::Unbounded),
+            Spectrum::Blackbody(_) => {
+                return Err(loc.err(format!("{}: parameter \"{name}\": a blackbody is not a reflectance", p.what)));
+            }
+            Spectrum::Named(n) => {
+                return Err(loc.err(format!("{}: parameter \"{name}\": no reflectance is named \"{n}\"", p.what)));
+            }
+            Spectrum::Texture(t) => match (self.spectrum_textures.get(&t), self.float_textures.get(&t)) {
+                (Some(rgb), _) => *rgb,
+                (None, Some(x)) => DVec3::splat(*x),
+                (None, None) => {
+                    let msg = format!("{}: parameter \"{name}\": texture \"{t}\" is not a constant one", p.what);
+                    self.unsupported(loc, "texture", msg)?;
+                    default
+                }
+            },
+        })
+    }
+
+    /// A float parameter that may be a float texture.
+    fn float_or_texture(&mut self, p: &Params, name: &str, default: f64) -> Result<f64> {
+        match p.spectrum(name)? {
+            None => Ok(default),
+            Some((Spectrum::Constant(x), _)) => Ok(x),
+            Some((Spectrum::Texture(t), loc)) => match self.float_textures.get(&t) {
+                Some(x) => Ok(*x),
+                None => {
+                    let msg = format!("{}: parameter \"{name}\": float texture \"{t}\" is not a constant one", p.what);
+                    self.unsupported(loc, "texture", msg)?;
+                    Ok(default)
+                }
+            },
+            Some((_, loc)) => {
+                Err(loc.err(format!("{}: parameter \"{name}\" must be a float or a float texture", p.what)))
+            }
+        }
+    }
+
+    /// An index of refraction: a float, or a named glass (its index at
+    /// 550 nm: no dispersion here).
+    fn eta(&mut self, p: &Params, name: &str) -> Result<f64> {
+        match p.spectrum(name)? {
+            None => Ok(1.5),
+            Some((Spectrum::Constant(x), _)) => Ok(x),
+            Some((Spectrum::Named(n), loc)) => {
+                let eta =
+                    spectrum::named_ior(&n).ok_or_else(|| loc.err(format!("{}: unknown glass \"{n}\"", p.what)))?;
+                self.approximate(
+                    "dispersion",
+                    loc,
+                    format!("{}: \"{n}\" taken at 550 nm (eta {eta}; no dispersion)", p.what),
+                );
+                Ok(eta)
+            }
+            Some((Spectrum::Texture(t), loc)) => match self.float_textures.get(&t) {
+                Some(x) => Ok(*x),
+                None => {
+                    Err(loc.err(format!("{}: parameter \"{name}\": texture \"{t}\" is not a constant one", p.what)))
+                }
+            },
+            Some((_, loc)) => {
+                Err(loc.err(format!("{}: parameter \"{name}\" must be a float or a named glass", p.what)))
+            }
+        }
+    }
+
+    /// pbrt's roughness parameters as one alpha (`remaproughness`: alpha =
+    /// sqrt(roughness)); `None` when effectively smooth (alpha < 1e-3).
+    fn alpha(&mut self, p: &Params, prefix: &str) -> Result<Option<f64>> {
+        let r = self.float_or_texture(p, &format!("{prefix}roughness"), 0.0)?;
+        let u = self.float_or_texture(p, &format!("{prefix}uroughness"), r)?;
+        let v = self.float_or_texture(p, &format!("{prefix}vroughness"), r)?;
+        let remap = p.bool("remaproughness", true)?;
+        let to_alpha = |x: f64| if remap { x.max(0.0).sqrt() } else { x };
+        let (au, av) = (to_alpha(u), to_alpha(v));
+        if (au - av).abs() > 1e-6 {
+            self.approximate(
+                "anisotropic",
+                &p.loc,
+                format!("{}: anisotropic roughness ({au}, {av}) taken as its mean", p.what),
+            );
+        }
+        let a = 0.5 * (au + av);
+        Ok((a >= 1e-3).then_some(a))
+    }
+
+    /// Add a material of pbrt type `ty`; returns our name of it.
+    fn material(&mut self, ty: &str, p: &Params, name: Option<&str>) -> Result<String> {
+        let what = p.what.clone();
+        let desc = match ty {
+            "diffuse" => MaterialDesc::Diffuse { albedo: v3(self.reflectance(p, "reflectance", DVec3::splat(0.5))?) },
+            "dielectric" | "thindielectric" => {
+                let ior = self.eta(p, "eta")? as f32;
+                if ty == "thindielectric" {
+                    self.unsupported(&p.loc, ty, format!("{what}: a thin dielectric is rendered as a solid one"))?;
+                }
+                if self.alpha(p, "")?.is_some() {
+                    self.unsupported(&p.loc, "rough dielectric", format!("{what}: rough glass is rendered smooth"))?;
+                }
+                let tint = self.reflectance(p, "tint", DVec3::ONE)?;
+                MaterialDesc::Dielectric { ior, tint: v3(tint), fresnel: "exact".into() }
+            }
+            "conductor" => {
+                let f0 = if p.has("reflectance") {
+                    if p.has("eta") || p.has("k") {
+                        return Err(p.loc.err(format!("{what}: \"reflectance\" with \"eta\" or \"k\"")));
+                    }
+                    self.reflectance(p, "reflectance", DVec3::ONE)?.clamp(DVec3::ZERO, DVec3::splat(0.9999))
+                } else {
+                    self.conductor_f0(p)?
+                };
+                match self.alpha(p, "")? {
+                    None => MaterialDesc::Mirror { reflectance: v3(f0) },
+                    Some(alpha) => {
+                        self.approximate(
+                            "rough conductor",
+                            &p.loc,
+                            format!(
+                                "{what}: a rough conductor as cook-torrance (specular = its F0, Beckmann m = GGX alpha)"
+                            ),
+                        );
+                        MaterialDesc::CookTorrance {
+                            albedo: [0.0; 3],
+                            specular: v3(f0),
+                            roughness: alpha.clamp(1e-3, 1.0) as f32,
+                            ior: 1.5,
+                        }
+                    }
+                }
+            }
+            "coateddiffuse" => {
+                let albedo = self.reflectance(p, "reflectance", DVec3::splat(0.5))?;
+                let alpha = self.alpha(p, "")?.unwrap_or(1e-3);
+                let ior = self.eta(p, "eta")? as f32;
+                for ignored in ["thickness", "albedo", "g", "maxdepth", "nsamples"] {
+                    p.ignore(ignored);
+                }
+                self.approximate(
+                    "coateddiffuse",
+                    &p.loc,
+                    format!("{what}: coateddiffuse mapped to cook-torrance (our closest: a diffuse base under a glossy lobe)"),
+                );
+                MaterialDesc::CookTorrance {
+                    albedo: v3(albedo),
+                    specular: [1.0; 3],
+                    roughness: alpha.clamp(1e-3, 1.0) as f32,
+                    ior: ior.max(1.0001),
+                }
+            }
+            "measured" => {
+                let file = p.string("filename", "")?;
+                if !file.ends_with(".binary") {
+                    let msg =
+                        format!("{what}: \"{file}\" is not a MERL .binary file (the only measured data read here)");
+                    self.unsupported(&p.loc, "measured", msg)?;
+                    MaterialDesc::Diffuse { albedo: [0.5; 3] }
+                } else {
+                    MaterialDesc::Measured { file: self.file_ref(&p.loc, &file) }
+                }
+            }
+            "interface" | "" | "none" => MaterialDesc::Interface {},
+            other => {
+                let msg = format!("{what}: material \"{other}\" has no equivalent here (rendered grey diffuse)");
+                self.unsupported(&p.loc, other, msg)?;
+                p.ignore_all();
+                MaterialDesc::Diffuse { albedo: [0.5; 3] }
+            }
+        };
+        Ok(self.add_material(name, desc))
+    }
+
+    /// A conductor's F0 from "eta" and "k" (named metals or constants;
+    /// copper by default).
+    fn conductor_f0(&mut self, p: &Params) -> Result<DVec3> {
+        let eta = p.spectrum("eta")?;
+        let k = p.spectrum("k")?;
+        let metal = |s: &Option<(Spectrum, &Loc)>, suffix: &str| match s {
+            Some((Spectrum::Named(n), _)) => {
+                n.strip_prefix("metal-").and_then(|m| m.strip_suffix(suffix)).map(String::from)
+            }
+            None => Some("Cu".into()),
+            _ => None,
+        };
+        if let (Some(a), Some(b)) = (metal(&eta, "-eta"), metal(&k, "-k"))
+            && a == b
+        {
+            return spectrum::metal_f0(&a).ok_or_else(|| p.loc.err(format!("{}: no metal \"{a}\" known here", p.what)));
+        }
+        match (&eta, &k) {
+            (Some((Spectrum::Constant(e), _)), Some((Spectrum::Constant(kk), _))) => {
+                Ok(DVec3::splat(spectrum::conductor_f0(*e, *kk)))
+            }
+            (Some((Spectrum::Rgb(e), _)), Some((Spectrum::Rgb(kk), _))) => Ok(DVec3::new(
+                spectrum::conductor_f0(e.x, kk.x),
+                spectrum::conductor_f0(e.y, kk.y),
+                spectrum::conductor_f0(e.z, kk.z),
+            )),
+            _ => Err(p.loc.err(format!(
+                "{}: \"eta\" and \"k\" must name the same metal (metal-Cu, -Au, -Ag, -Al) or both be numbers",
+                p.what
+            ))),
+        }
+    }
+
+    /// Add `desc` under `name` (or a new name), sharing an identical
+    /// anonymous one.
+    fn add_material(&mut self, name: Option<&str>, desc: MaterialDesc) -> String {
+        let key = |d: &MaterialDesc| format!("{d:?}");
+        if name.is_none()
+            && let Some((existing, _)) = self.materials.iter().find(|(_, d)| key(d) == key(&desc))
+        {
+            return existing.clone();
+        }
+        let base = name.map_or_else(|| format!("material-{}", self.materials.len()), sanitize);
+        let mut ours = base.clone();
+        let mut n = 2;
+        while self.materials.contains_key(&ours) {
+            ours = format!("{base}-{n}");
+            n += 1;
+        }
+        self.materials.insert(ours.clone(), desc);
+        ours
+    }
+
+    fn texture(&mut self, d: &Directive) -> Result<()> {
+        let (name, kind, class) = (str_arg(d, 0).to_string(), str_arg(d, 1), str_arg(d, 2).to_string());
+        let defaults = self.defaults("texture");
+        let p = Params::new(format!("Texture \"{name}\""), d.loc.clone(), &d.params, &defaults);
+        match (kind, class.as_str()) {
+            ("spectrum" | "color", "constant") => {
+                let v = self.reflectance(&p, "value", DVec3::ONE)?;
+                self.spectrum_textures.insert(name, v);
+            }
+            ("float", "constant") => {
+                let v = p.float("value", 1.0)?;
+                self.float_textures.insert(name, v);
+            }
+            ("spectrum" | "color", "scale") => {
+                let t = self.reflectance(&p, "tex", DVec3::ONE)?;
+                let s = self.float_or_texture(&p, "scale", 1.0)?;
+                self.spectrum_textures.insert(name, t * s);
+            }
+            ("float", "scale") => {
+                let t = self.float_or_texture(&p, "tex", 1.0)?;
+                let s = self.float_or_texture(&p, "scale", 1.0)?;
+                self.float_textures.insert(name, t * s);
+            }
+            ("spectrum" | "color", "mix") => {
+                let a = self.reflectance(&p, "tex1", DVec3::ZERO)?;
+                let b = self.reflectance(&p, "tex2", DVec3::ONE)?;
+                let t = self.float_or_texture(&p, "amount", 0.5)?;
+                self.spectrum_textures.insert(name, a * (1.0 - t) + b * t);
+            }
+            ("float", "mix") => {
+                let a = self.float_or_texture(&p, "tex1", 0.0)?;
+                let b = self.float_or_texture(&p, "tex2", 1.0)?;
+                let t = self.float_or_texture(&p, "amount", 0.5)?;
+                self.float_textures.insert(name, a * (1.0 - t) + b * t);
+            }
+            ("spectrum" | "color" | "float", other) => {
+                let msg = format!(
+                    "Texture \"{name}\": class \"{other}\" is not read here (materials using it take their default)"
+                );
+                self.unsupported(&d.loc, &format!("texture {other}"), msg)?;
+                p.ignore_all();
+                return Ok(());
+            }
+            (other, _) => {
+                return Err(d.loc.err(format!("Texture \"{name}\": type \"{other}\" (\"spectrum\" or \"float\")")));
+            }
+        }
+        self.unused(&p)
+    }
+
+    fn medium(&mut self, d: &Directive) -> Result<()> {
+        let name = str_arg(d, 0).to_string();
+        let defaults = self.defaults("medium");
+        let p = Params::new(format!("MakeNamedMedium \"{name}\""), d.loc.clone(), &d.params, &defaults);
+        let ty = p.string("type", "")?;
+        if ty != "homogeneous" {
+            let msg = format!("MakeNamedMedium \"{name}\": medium type \"{ty}\" is not read here (left out)");
+            self.unsupported(&d.loc, &format!("medium {ty}"), msg)?;
+            p.ignore_all();
+            return Ok(());
+        }
+        if p.has("preset") {
+            let msg = format!("MakeNamedMedium \"{name}\": presets are not read here (sigma_a, sigma_s used)");
+            self.unsupported(&d.loc, "medium preset", msg)?;
+            p.string("preset", "")?;
+        }
+        let sigma_a = self.reflectance(&p, "sigma_a", DVec3::ONE)?;
+        let sigma_s = self.reflectance(&p, "sigma_s", DVec3::ONE)?;
+        let scale = p.float("scale", 1.0)?;
+        let g = p.float("g", 0.0)?;
+        if let Some((le, loc)) = p.spectrum("Le")?
+            && illuminant_rgb(&le, loc, &p.what)? != DVec3::ZERO
+            && p.float("Lescale", 1.0)? != 0.0
+        {
+            self.unsupported(
+                loc,
+                "emitting medium",
+                format!("MakeNamedMedium \"{name}\": an emitting medium (its Le is left out)"),
+            )?;
+        }
+        p.float("Lescale", 1.0)?;
+        self.unused(&p)?;
+        self.media.insert(
+            sanitize(&name),
+            MediumDesc::Homogeneous { sigma_a: v3(sigma_a * scale), sigma_s: v3(sigma_s * scale), g: g as f32 },
+        );
+        // Media are named as pbrt names them (sanitised) in the scene.
+        if sanitize(&name) != name {
+            self.approximate("medium name", &d.loc, format!("medium \"{name}\" renamed \"{}\"", sanitize(&name)));
+        }
+        Ok(())
+    }
+
+    fn light(&mut self, d: &Directive) -> Result<()> {
+        let ty = str_arg(d, 0).to_string();
+        let defaults = self.defaults("light");
+        let p = Params::new(format!("LightSource \"{ty}\""), d.loc.clone(), &d.params, &defaults);
+        let scale = p.float("scale", 1.0)?;
+        let m = self.state.ctm;
+        match ty.as_str() {
+            "point" => {
+                let rgb = self.light_rgb(&p, "I")?;
+                let power = p.float("power", -1.0)?;
+                let k = if power > 0.0 { power / (4.0 * std::f64::consts::PI) } else { 1.0 };
+                let from = p.triple("from", &["point3"], DVec3::ZERO)?;
+                self.lights
+                    .push(LightDesc::Point { position: v3(m.transform_point3(from)), intensity: v3(rgb * scale * k) });
+            }
+            "spot" => {
+                let rgb = self.light_rgb(&p, "I")?;
+                let from = p.triple("from", &["point3"], DVec3::ZERO)?;
+                let to = p.triple("to", &["point3"], DVec3::Z)?;
+                let cone = p.float("coneangle", 30.0)?;
+                let delta = p.float("conedeltaangle", 5.0)?;
+                let power = p.float("power", -1.0)?;
+                let (cos_end, cos_start) = (cone.to_radians().cos(), (cone - delta).to_radians().cos());
+                let k = if power > 0.0 {
+                    power / (2.0 * std::f64::consts::PI * ((1.0 - cos_start) + (cos_start - cos_end) / 2.0))
+                } else {
+                    1.0
+                };
+                let position = m.transform_point3(from);
+                let axis = m.transform_vector3(to - from);
+                self.lights.push(LightDesc::Spot {
+                    position: v3(position),
+                    look_at: v3(position + axis),
+                    intensity: v3(rgb * scale * k),
+                    cone_angle: cone as f32,
+                    falloff_start: (cone - delta).clamp(0.0, cone) as f32,
+                });
+            }
+            "distant" => {
+                let rgb = self.light_rgb(&p, "L")?;
+                let from = p.triple("from", &["point3"], DVec3::ZERO)?;
+                let to = p.triple("to", &["point3"], DVec3::Z)?;
+                let e = p.float("illuminance", -1.0)?;
+                let k = if e > 0.0 { e } else { 1.0 };
+                self.lights.push(LightDesc::Directional {
+                    direction: v3(m.transform_vector3(to - from)),
+                    irradiance: v3(rgb * scale * k),
+                });
+            }
+            "infinite" => {
+                if p.has("filename") {
+                    let file = p.string("filename", "")?;
+                    let msg =
+                        format!("LightSource \"infinite\": environment image \"{file}\" is not read here (left out)");
+                    self.unsupported(&d.loc, "environment map", msg)?;
+                    p.ignore_all();
+                    return Ok(());
+                }
+                let rgb = self.light_rgb(&p, "L")?;
+                let e = p.float("illuminance", -1.0)?;
+                let k = if e > 0.0 { e / std::f64::consts::PI } else { 1.0 };
+                if p.has("portal") {
+                    p.triples("portal", &["point3"])?;
+                }
+                self.background += rgb * scale * k;
+            }
+            other => {
+                let msg = format!("LightSource \"{other}\" has no equivalent here (left out)");
+                self.unsupported(&d.loc, &format!("light {other}"), msg)?;
+                p.ignore_all();
+                return Ok(());
+            }
+        }
+        self.unused(&p)
+    }
+
+    /// A light's spectrum `name` as pbrt-v4 normalises it (the colour
+    /// space's illuminant, white, when absent).
+    fn light_rgb(&mut self, p: &Params, name: &str) -> Result<DVec3> {
+        match p.spectrum(name)? {
+            None => Ok(DVec3::ONE),
+            Some((s, loc)) => illuminant_rgb(&s, loc, &p.what),
+        }
+    }
+
+    fn area_light(&mut self, d: &Directive) -> Result<()> {
+        let ty = str_arg(d, 0).to_string();
+        let defaults = self.defaults("light");
+        let p = Params::new(format!("AreaLightSource \"{ty}\""), d.loc.clone(), &d.params, &defaults);
+        if ty != "diffuse" {
+            return Err(d.loc.err(format!("AreaLightSource \"{ty}\": only \"diffuse\" exists")));
+        }
+        if p.has("filename") {
+            p.string("filename", "")?;
+            self.unsupported(
+                &d.loc,
+                "emission image",
+                "AreaLightSource: an image of emission is not read here (L used)".into(),
+            )?;
+        }
+        let rgb = self.light_rgb(&p, "L")?;
+        let scale = p.float("scale", 1.0)?;
+        let power = p.float("power", -1.0)?;
+        if p.bool("twosided", false)? {
+            self.unsupported(
+                &d.loc,
+                "twosided",
+                "AreaLightSource: two-sided emitters are not rendered (it emits from its front only)".into(),
+            )?;
+        }
+        self.unused(&p)?;
+        self.state.area = Some(AreaLight { l: rgb * scale, power: (power > 0.0).then_some(power), loc: d.loc.clone() });
+        Ok(())
+    }
+
+    /// Emission for a shape of (pbrt object-space) pieces of `areas`.
+    fn emission(&mut self, state: &State, areas: &[f64]) -> Option<V3> {
+        let area = state.area.as_ref()?;
+        let Some(power) = area.power else { return Some(v3(area.l)) };
+        // pbrt-v4 makes one light per triangle or patch, each emitting
+        // `power` over its own area.
+        let mean = areas.iter().sum::<f64>() / areas.len().max(1) as f64;
+        if areas.iter().any(|a| (a - mean).abs() > 1e-4 * mean) {
+            let loc = area.loc.clone();
+            self.approximate(
+                "power",
+                &loc,
+                "AreaLightSource \"power\" on pieces of unequal area: pbrt gives each piece the power; here each \
+                 emits the power over the mean area"
+                    .into(),
+            );
+        }
+        Some(v3(area.l * power / (std::f64::consts::PI * mean)))
+    }
+
+    fn shape(&mut self, d: &Directive, state: &State) -> Result<()> {
+        let ty = str_arg(d, 0).to_string();
+        let defaults = self.defaults("shape");
+        let p = Params::new(format!("Shape \"{ty}\""), d.loc.clone(), &d.params, &defaults);
+        let material = state.material.clone();
+        let interior = (!state.inside.is_empty()).then(|| sanitize(&state.inside));
+        if state.inside != state.outside && !state.outside.is_empty() && state.outside != self.options.camera_medium {
+            self.approximate(
+                "outside medium",
+                &d.loc,
+                format!("Shape \"{ty}\": its outside medium \"{}\" is taken as the medium around it", state.outside),
+            );
+        }
+        if p.has("alpha") {
+            let a = self.float_or_texture(&p, "alpha", 1.0)?;
+            if a < 1.0 {
+                self.unsupported(&d.loc, "alpha", format!("Shape \"{ty}\": alpha is not rendered (opaque)"))?;
+            }
+        }
+        let m = state.ctm;
+        let flip = state.reverse ^ transform::swaps_handedness(&m);
+        match ty.as_str() {
+            "sphere" => {
+                let r = p.float("radius", 1.0)?;
+                let (zmin, zmax, phimax) = (p.float("zmin", -r)?, p.float("zmax", r)?, p.float("phimax", 360.0)?);
+                if zmin > -r || zmax < r || phimax < 360.0 {
+                    self.unsupported(
+                        &d.loc,
+                        "partial sphere",
+                        "Shape \"sphere\": a partial sphere is rendered whole".to_string(),
+                    )?;
+                }
+                let Some(s) = transform::uniform_scale(&m) else {
+                    return Err(d
+                        .loc
+                        .err("Shape \"sphere\": under a non-uniform scale (an ellipsoid has no equivalent here)"));
+                };
+                if flip && state.area.is_some() {
+                    let msg = "Shape \"sphere\": an emitter facing inward (it emits outward here)".into();
+                    self.unsupported(&d.loc, "inward sphere", msg)?;
+                }
+                let emission = self.emission(state, &[4.0 * std::f64::consts::PI * r * r]);
+                let c = m.transform_point3(DVec3::ZERO);
+                self.shapes.push(ShapeDesc::Sphere {
+                    center: c.to_array(),
+                    radius: r.abs() * s,
+                    material,
+                    emission,
+                    interior,
+                });
+            }
+            "trianglemesh" => {
+                let pts =
+                    p.triples("P", &["point3"])?.ok_or_else(|| d.loc.err("Shape \"trianglemesh\": no \"point3 P\""))?;
+                let indices = match p.ints("indices")? {
+                    Some(i) => i,
+                    None if pts.len() == 3 => vec![0, 1, 2],
+                    None => return Err(d.loc.err("Shape \"trianglemesh\": no \"integer indices\" (and not 3 points)")),
+                };
+                let normals = p.triples("N", &["normal3"])?;
+                // Texture coordinates, tangents and face indices matter
+                // only to what is not read here (textures).
+                for ignored in ["uv", "S", "faceIndices"] {
+                    p.ignore(ignored);
+                }
+                self.triangles(d, &ty, state, pts, &indices, normals, material, interior)?;
+            }
+            "bilinearmesh" => {
+                let pts =
+                    p.triples("P", &["point3"])?.ok_or_else(|| d.loc.err("Shape \"bilinearmesh\": no \"point3 P\""))?;
+                let indices = match p.ints("indices")? {
+                    Some(i) => i,
+                    None if pts.len() == 4 => vec![0, 1, 2, 3],
+                    None => return Err(d.loc.err("Shape \"bilinearmesh\": no \"integer indices\" (and not 4 points)")),
+                };
+                if !indices.len().is_multiple_of(4) {
+                    return Err(d
+                        .loc
+                        .err(format!("Shape \"bilinearmesh\": {} indices are not whole patches", indices.len())));
+                }
+                let normals = p.triples("N", &["normal3"])?;
+                for ignored in ["uv", "faceIndices"] {
+                    p.ignore(ignored);
+                }
+                // Planar parallelograms without normals become quads;
+                // anything else two triangles per patch.
+                let get = |i: i64| -> Result<DVec3> {
+                    usize::try_from(i).ok().and_then(|i| pts.get(i).copied()).ok_or_else(|| {
+                        d.loc.err(format!("Shape \"bilinearmesh\": index {i} past its {} points", pts.len()))
+                    })
+                };
+                let mut tris = Vec::new();
+                let mut all_quads = normals.is_none();
+                let mut quads = Vec::new();
+                for q in indices.chunks_exact(4) {
+                    let [p00, p10, p01, p11] = [get(q[0])?, get(q[1])?, get(q[2])?, get(q[3])?];
+                    let gap = (p10 + p01 - p00 - p11).length();
+                    let size = (p10 - p00).length().max((p01 - p00).length());
+                    if gap > 1e-6 * size {
+                        all_quads = false;
+                    }
+                    quads.push([p00, p10, p01, p11]);
+                    tris.extend([q[0], q[1], q[3], q[0], q[3], q[2]]);
+                }
+                if all_quads {
+                    let areas: Vec<f64> = quads.iter().map(|q| (q[1] - q[0]).cross(q[2] - q[0]).length()).collect();
+                    let emission = self.emission(state, &areas);
+                    for [p00, p10, p01, _] in quads {
+                        let (o, mut u, mut v) =
+                            (m.transform_point3(p00), m.transform_vector3(p10 - p00), m.transform_vector3(p01 - p00));
+                        // Our quad's front is u x v in the world; pbrt's
+                        // is that, turned by a mirroring transform and
+                        // by ReverseOrientation.
+                        if flip {
+                            std::mem::swap(&mut u, &mut v);
+                        }
+                        self.shapes.push(ShapeDesc::Quad {
+                            origin: v3(o),
+                            edge_u: v3(u),
+                            edge_v: v3(v),
+                            material: material.clone(),
+                            emission,
+                            interior: interior.clone(),
+                        });
+                    }
+                } else {
+                    self.approximate(
+                        "bilinear",
+                        &d.loc,
+                        "Shape \"bilinearmesh\": patches that are not flat parallelograms (or have normals) are cut into two triangles each".into(),
+                    );
+                    self.triangles(d, &ty, state, pts, &tris, normals, material, interior)?;
+                }
+            }
+            other => {
+                let msg = format!("Shape \"{other}\" is not read here (left out)");
+                self.unsupported(&d.loc, &format!("shape {other}"), msg)?;
+                p.ignore_all();
+                return Ok(());
+            }
+        }
+        self.unused(&p)
+    }
+
+    /// A triangle mesh of object-space `pts` and `indices` placed by the
+    /// state's transform, its winding set so that our front is pbrt's
+    /// emitting side.
+    #[allow(clippy::too_many_arguments)]
+    fn triangles(
+        &mut self,
+        d: &Directive,
+        ty: &str,
+        state: &State,
+        pts: Vec<DVec3>,
+        indices: &[i64],
+        normals: Option<Vec<DVec3>>,
+        material: String,
+        interior: Option<String>,
+    ) -> Result<()> {
+        if !indices.len().is_multiple_of(3) {
+            return Err(d.loc.err(format!("Shape \"{ty}\": {} indices are not whole triangles", indices.len())));
+        }
+        if let Some(n) = &normals
+            && n.len() != pts.len()
+        {
+            return Err(d.loc.err(format!("Shape \"{ty}\": {} normals for {} points", n.len(), pts.len())));
+        }
+        let mut out = Vec::with_capacity(indices.len());
+        let mut areas = Vec::with_capacity(indices.len() / 3);
+        for t in indices.chunks_exact(3) {
+            let mut tri = [0u32; 3];
+            for (k, &i) in t.iter().enumerate() {
+                tri[k] = u32::try_from(i)
+                    .ok()
+                    .filter(|&i| (i as usize) < pts.len())
+                    .ok_or_else(|| d.loc.err(format!("Shape \"{ty}\": index {i} past its {} points", pts.len())))?;
+            }
+            let [a, b, c] = tri.map(|i| pts[i as usize]);
+            let w = (b - a).cross(c - a);
+            areas.push(0.5 * w.length());
+            // pbrt's front: the winding's (in object space; a mirroring
+            // transform is kept by the mesh placement), or the normals'
+            // side where the mesh has them; ReverseOrientation turns it.
+            let mut front = true;
+            if let Some(n) = &normals {
+                front = w.dot(tri.iter().map(|&i| n[i as usize]).sum::<DVec3>()) >= 0.0;
+            }
+            if state.reverse {
+                front = !front;
+            }
+            out.extend(if front { tri } else { [tri[0], tri[2], tri[1]] });
+        }
+        let emission = self.emission(state, &areas);
+        let rows = DMat4::transpose(&state.ctm).to_cols_array_2d().map(|r| r.map(|x| x as f32));
+        let identity = state.ctm == DMat4::IDENTITY;
+        let mut normals = normals.map(|n| n.into_iter().map(v3).collect::<Vec<_>>());
+        if state.reverse
+            && let Some(n) = &mut normals
+        {
+            for v in n.iter_mut() {
+                *v = v.map(|x| -x);
+            }
+        }
+        self.shapes.push(ShapeDesc::Triangles {
+            positions: pts.into_iter().map(v3).collect(),
+            indices: out,
+            normals,
+            transform: (!identity).then_some(rows),
+            material,
+            emission,
+            interior,
+        });
+        Ok(())
+    }
+
+    fn finish(mut self) -> Result<Converted> {
+        let o = std::mem::take(&mut self.options);
+        let mut render = RenderDesc {
+            integrator: "path".into(),
+            width: 1280,
+            height: 720,
+            spp: 16,
+            max_depth: MaxDepthDesc::Events(5),
+            background: v3(self.background),
+            medium: (!o.camera_medium.is_empty()).then(|| sanitize(&o.camera_medium)),
+            pixel_filter: "gaussian".into(),
+            pixel_filter_radius: Some(1.5),
+            ..RenderDesc::default()
+        };
+        let mut sppm = SppmDesc::default();
+        let mut output = None;
+        if let Some(d) = &o.film {
+            let ty = str_arg(d, 0).to_string();
+            let defaults = self.defaults("film");
+            let p = Params::new(format!("Film \"{ty}\""), d.loc.clone(), &d.params, &defaults);
+            if ty != "rgb" {
+                self.approximate("film", &d.loc, format!("Film \"{ty}\" written as an rgb film"));
+            }
+            render.width = self.count(&p, "xresolution", 1280)?;
+            render.height = self.count(&p, "yresolution", 720)?;
+            if p.has("filename") {
+                output = Some(p.string("filename", "")?);
+            }
+            if p.has("maxcomponentvalue") || p.has("iso") || p.has("whitebalance") {
+                self.approximate(
+                    "film",
+                    &d.loc,
+                    format!("Film \"{ty}\": iso, white balance and clamping are not applied"),
+                );
+            }
+            for ignored in ["diagonal", "savefp16", "maxcomponentvalue", "iso", "whitebalance"] {
+                p.ignore(ignored);
+            }
+            if p.has("sensor") && p.string("sensor", "cie1931")? != "cie1931" {
+                self.approximate(
+                    "film sensor",
+                    &d.loc,
+                    format!("Film \"{ty}\": a camera sensor is not modelled (CIE 1931)"),
+                );
+            }
+            if p.has("cropwindow") || p.has("pixelbounds") {
+                p.ignore("cropwindow");
+                p.ignore("pixelbounds");
+                self.unsupported(
+                    &d.loc,
+                    "crop",
+                    format!("Film \"{ty}\": a crop window is not applied (the whole image)"),
+                )?;
+            }
+            self.unused(&p)?;
+        }
+        if let Some(d) = &o.sampler {
+            let ty = str_arg(d, 0).to_string();
+            let defaults = self.defaults("sampler");
+            let p = Params::new(format!("Sampler \"{ty}\""), d.loc.clone(), &d.params, &defaults);
+            render.spp = match ty.as_str() {
+                "stratified" => {
+                    let (x, y) = (p.int("xsamples", 4)?, p.int("ysamples", 4)?);
+                    p.bool("jitter", true)?;
+                    u32::try_from(x * y).map_err(|_| d.loc.err("Sampler \"stratified\": bad sample counts"))?
+                }
+                _ => self.count(&p, "pixelsamples", 16)?,
+            };
+            render.sampler = if ty == "independent" { "independent".into() } else { "sobol".into() };
+            if !["independent", "zsobol", "sobol", "paddedsobol", "halton", "pmj02bn", "stratified"]
+                .contains(&ty.as_str())
+            {
+                return Err(d.loc.err(format!("Sampler \"{ty}\": no such sampler")));
+            }
+            if let Some(seed) = p.ints("seed")? {
+                render.seed = seed[0].max(0) as u64;
+            }
+            p.string("randomization", "")?;
+            self.unused(&p)?;
+        }
+        if let Some(d) = &o.integrator {
+            let ty = str_arg(d, 0).to_string();
+            let defaults = self.defaults("integrator");
+            let p = Params::new(format!("Integrator \"{ty}\""), d.loc.clone(), &d.params, &defaults);
+            render.max_depth = MaxDepthDesc::Events(p.int("maxdepth", 5)?);
+            render.integrator = match ty.as_str() {
+                "volpath" | "path" | "simplepath" | "simplevolpath" => "path".into(),
+                "bdpt" => "bdpt".into(),
+                "lightpath" => "light".into(),
+                "sppm" => {
+                    let photons = p.int("photonsperiteration", -1)?;
+                    sppm.photons_per_pass =
+                        if photons > 0 { photons as u64 } else { u64::from(render.width) * u64::from(render.height) };
+                    let radius = p.float("radius", 1.0)?;
+                    sppm.initial_radius = Some(radius as f32);
+                    "sppm".into()
+                }
+                other => {
+                    let msg = format!("Integrator \"{other}\" has no equivalent here (rendered by the path tracer)");
+                    self.unsupported(&d.loc, "integrator", msg)?;
+                    p.ignore_all();
+                    "path".into()
+                }
+            };
+            for harmless in ["regularize"] {
+                if p.has(harmless) && p.bool(harmless, false)? {
+                    self.approximate("regularize", &d.loc, format!("Integrator \"{ty}\": regularize is not applied"));
+                }
+            }
+            if p.has("lightsampler") {
+                p.string("lightsampler", "bvh")?;
+            }
+            p.ints("seed")?;
+            self.unused(&p)?;
+        }
+        if let Some(d) = &o.filter {
+            let ty = str_arg(d, 0).to_string();
+            let defaults = self.defaults("filter");
+            let p = Params::new(format!("PixelFilter \"{ty}\""), d.loc.clone(), &d.params, &defaults);
+            let radius = |p: &Params, default: f64| -> Result<f64> {
+                let x = p.float("xradius", default)?;
+                let y = p.float("yradius", default)?;
+                if (x - y).abs() > 1e-9 {
+                    return Err(p.loc.err(format!("{}: xradius and yradius differ (one radius here)", p.what)));
+                }
+                Ok(x)
+            };
+            match ty.as_str() {
+                "box" => {
+                    let r = radius(&p, 0.5)?;
+                    render.pixel_filter = "box".into();
+                    render.pixel_filter_radius = None;
+                    if (r - 0.5).abs() > 1e-9 {
+                        self.unsupported(&d.loc, "box radius", format!("PixelFilter \"box\": radius {r} (0.5 here)"))?;
+                    }
+                }
+                "triangle" => {
+                    render.pixel_filter = "tent".into();
+                    render.pixel_filter_radius = Some(radius(&p, 2.0)? as f32);
+                }
+                "gaussian" => {
+                    render.pixel_filter = "gaussian".into();
+                    render.pixel_filter_radius = Some(radius(&p, 1.5)? as f32);
+                    render.pixel_filter_sigma = Some(p.float("sigma", 0.5)? as f32);
+                }
+                other => {
+                    let msg = format!("PixelFilter \"{other}\" has no equivalent here (a Gaussian of radius 1.5)");
+                    self.unsupported(&d.loc, "filter", msg)?;
+                    p.ignore_all();
+                }
+            }
+            self.unused(&p)?;
+        }
+        if render.pixel_filter == "gaussian" && render.pixel_filter_sigma.is_none() {
+            render.pixel_filter_sigma = Some(0.5);
+        }
+        let camera = self.camera(&o, &render)?;
+        if self.shapes.is_empty() {
+            self.changes.push("the scene has no shapes this renderer reads".into());
+        }
+        let desc = SceneDesc {
+            render,
+            camera,
+            photons: PhotonsDesc::default(),
+            sppm,
+            radiosity: RadiosityDesc::default(),
+            materials: self.materials,
+            media: self.media,
+            shapes: self.shapes,
+            lights: self.lights,
+        };
+        Ok(Converted { desc, changes: self.changes, output })
+    }
+
+    fn count(&self, p: &Params, name: &str, default: i64) -> Result<u32> {
+        let n = p.int(name, default)?;
+        u32::try_from(n)
+            .ok()
+            .filter(|&n| n > 0)
+            .ok_or_else(|| p.loc.err(format!("{}: \"{name}\" must be positive, not {n}", p.what)))
+    }
+
+    fn camera(&mut self, o: &Options, render: &RenderDesc) -> Result<CameraDesc> {
+        // Camera space: +x image right, +y up, +z forward (left-handed).
+        let world = o.camera_ctm.inverse();
+        let eye = world.transform_point3(DVec3::ZERO);
+        let forward = world.transform_vector3(DVec3::Z).normalize_or_zero();
+        let up = world.transform_vector3(DVec3::Y).normalize_or_zero();
+        let right = world.transform_vector3(DVec3::X);
+        // Ours is right = forward x up; pbrt's is the matrix's +x.
+        let mirror = right.dot(forward.cross(up)) < 0.0;
+        let mut camera = CameraDesc {
+            position: v3(eye),
+            look_at: v3(eye + forward),
+            up: v3(up),
+            fov: 90.0,
+            aperture: 0.0,
+            focus_distance: None,
+            near: 0.0,
+            r#type: None,
+            width: None,
+            mirror,
+        };
+        let Some(d) = &o.camera else { return Ok(camera) };
+        let ty = str_arg(d, 0).to_string();
+        let defaults = self.defaults("camera");
+        let p = Params::new(format!("Camera \"{ty}\""), d.loc.clone(), &d.params, &defaults);
+        let (w, h) = (f64::from(render.width), f64::from(render.height));
+        let aspect = p.float("frameaspectratio", w / h)?;
+        if (aspect - w / h).abs() > 1e-6 * aspect {
+            self.unsupported(
+                &d.loc,
+                "frameaspectratio",
+                format!("Camera \"{ty}\": a frame aspect ratio other than the image's"),
+            )?;
+        }
+        if p.has("screenwindow") {
+            p.floats("screenwindow")?;
+            self.unsupported(&d.loc, "screenwindow", format!("Camera \"{ty}\": a screen window is not applied"))?;
+        }
+        let (open, close) = (p.float("shutteropen", 0.0)?, p.float("shutterclose", 1.0)?);
+        if (close - open - 1.0).abs() > 1e-9 {
+            self.unsupported(
+                &d.loc,
+                "shutter",
+                format!("Camera \"{ty}\": a shutter open for {} (pbrt scales the image by it; not here)", close - open),
+            )?;
+        }
+        match ty.as_str() {
+            "perspective" => {
+                let fov = p.float("fov", 90.0)?;
+                if !(fov > 0.0 && fov < 180.0) {
+                    return Err(d.loc.err(format!("Camera \"perspective\": fov {fov}")));
+                }
+                // pbrt's fov spans the shorter side; ours the height.
+                camera.fov = if w >= h {
+                    fov as f32
+                } else {
+                    (2.0 * ((fov.to_radians() / 2.0).tan() * h / w).atan()).to_degrees() as f32
+                };
+                camera.aperture = p.float("lensradius", 0.0)? as f32;
+                camera.focus_distance = Some(p.float("focaldistance", 1e6)? as f32);
+            }
+            "orthographic" => {
+                // The screen window spans [-1, 1] on the shorter side.
+                camera.r#type = Some("orthographic".into());
+                camera.width = Some(if w >= h { 2.0 * w / h } else { 2.0 } as f32);
+                if p.float("lensradius", 0.0)? > 0.0 {
+                    self.unsupported(&d.loc, "ortho lens", "Camera \"orthographic\": a lens (a pinhole here)".into())?;
+                }
+                p.float("focaldistance", 1e6)?;
+            }
+            other => {
+                let msg = format!("Camera \"{other}\" has no equivalent here (a perspective camera of fov 90)");
+                self.unsupported(&d.loc, "camera", msg)?;
+                p.ignore_all();
+            }
+        }
+        self.unused(&p)?;
+        Ok(camera)
+    }
+}
+
+/// A pbrt name as a TOML table key and material name: letters, digits,
+/// '-' and '_' kept, anything else '_'.
+fn sanitize(name: &str) -> String {
+    let s: String =
+        name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
+    if s.is_empty() { "unnamed".into() } else { s }
+}

@@ -1,0 +1,332 @@
+//! pbrt-v4 scenes: the Cornell box written in pbrt's format renders like
+//! scenes/cornell-box.toml; `convert` writes TOML scenes that render the
+//! same pixels as the .pbrt files; pbrt's conventions (light scale and
+//! power, blackbody luminance, spot cones, camera handedness and fov,
+//! transforms, instancing, orientation, Attribute defaults) land as pbrt
+//! defines them; bad input is one located line and exit status 2, and
+//! `--lenient` renders with one warning per kind of thing it left out.
+//! The parser's own tests (every directive and parameter type, nested
+//! includes, the tokenizer's errors) are beside it in
+//! `src/scene/pbrt/parser.rs`.
+
+mod common;
+use common::render;
+use photon_render::metrics::{LIGHT_THRESHOLD, compare};
+use photon_render::scene::desc::{CameraDesc, LightDesc, MaterialDesc, SceneDesc, ShapeDesc};
+use photon_render::scene::{Overrides, build, pbrt};
+use std::f64::consts::PI;
+use std::path::Path;
+use std::process::Command;
+
+fn exe() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_photon-render"))
+}
+
+/// The scene description of pbrt text (world directives after a
+/// default camera when `world` is true), read in a folder of its own.
+fn desc(text: &str) -> SceneDesc {
+    try_desc(text, false).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn try_desc(text: &str, lenient: bool) -> Result<SceneDesc, String> {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("t.pbrt");
+    pbrt::convert_text(&path, text, lenient).map(|c| c.desc).map_err(|e| e.to_string())
+}
+
+fn close(a: f32, b: f64, what: &str) {
+    assert!((f64::from(a) - b).abs() <= 1e-5 * b.abs().max(1.0), "{what}: {a} vs {b}");
+}
+
+/// At 64 x 64 and 16 spp with the path tracer: against the TOML scene of
+/// the same seed the pbrt file's image differs only where triangles and
+/// quads meet the same rays a little differently (mean block error under
+/// 0.1 %, no signed bias beyond 0.05 %); against another seed, by no
+/// more than the TOML scene differs from itself across seeds, within
+/// 1.5 times (the mean of 64 blocks' errors varies by about 13 % between
+/// pairs of renders, so 1.5 is some four standard deviations).
+#[test]
+fn the_pbrt_cornell_box_renders_like_the_toml_one() {
+    let o = |seed| Overrides {
+        width: Some(64),
+        height: Some(64),
+        spp: Some(16),
+        seed: Some(seed),
+        integrator: Some("path".into()),
+        ..Overrides::default()
+    };
+    let pbrt_scene = |seed| build::load(&common::root().join("scenes/pbrt/cornell-box.pbrt"), &o(seed)).unwrap();
+    let toml_scene = |seed| build::load(&common::shipped("cornell-box.toml"), &o(seed)).unwrap();
+    let (p1, t1, t2) = (render(&pbrt_scene(1), 2), render(&toml_scene(1), 2), render(&toml_scene(2), 2));
+    let same = compare(&p1, &t1, None, LIGHT_THRESHOLD).unwrap();
+    let across = compare(&p1, &t2, None, LIGHT_THRESHOLD).unwrap().mean_block_error;
+    let noise = compare(&t1, &t2, None, LIGHT_THRESHOLD).unwrap().mean_block_error;
+    eprintln!(
+        "pbrt vs toml cornell box: same seed {} (signed {}), other seed {across}, toml against itself {noise}",
+        same.mean_block_error, same.signed_mean_error
+    );
+    assert!(same.mean_block_error < 1e-3 && same.signed_mean_error.abs() < 5e-4, "{same:?}");
+    assert!(across < 1.5 * noise, "{across} vs the toml scene's own {noise}");
+}
+
+/// `photon-render convert` of each shipped pbrt scene writes a TOML scene
+/// (into another folder, its files named from there) that renders the
+/// same pixels as the .pbrt, to 1e-6.
+#[test]
+fn convert_writes_scenes_that_render_the_same_pixels() {
+    let out = tempfile::tempdir().unwrap();
+    for name in ["cornell-box", "glass-caustic", "fog-box"] {
+        let source = common::root().join(format!("scenes/pbrt/{name}.pbrt"));
+        let target = out.path().join(format!("{name}.toml"));
+        let status = exe().arg("convert").arg(&source).arg("-o").arg(&target).arg("--quiet").output().unwrap();
+        assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+        let o = Overrides { width: Some(24), height: Some(16), spp: Some(2), ..Overrides::default() };
+        let a = render(&build::load(&source, &o).unwrap(), 2);
+        let b = render(&build::load(&target, &o).unwrap(), 2);
+        assert_eq!(a.pixels.len(), b.pixels.len());
+        for (p, q) in a.pixels.iter().zip(&b.pixels) {
+            assert!((*p - *q).abs().max_element() <= 1e-6 * p.abs().max_element().max(1.0), "{name}: {p} vs {q}");
+        }
+        let text = std::fs::read_to_string(&target).unwrap();
+        assert!(text.starts_with("# Converted from"), "{name}");
+    }
+}
+
+/// Lights as pbrt-v4 makes them: rgb times scale; `power` over 4 pi for a
+/// point light, over the cone's solid-angle measure for a spot, over
+/// pi times the area for an area light; a blackbody of luminance 1;
+/// distant light travelling from "from" to "to" through the transform;
+/// a constant infinite light as the background.
+#[test]
+fn lights_follow_pbrt_v4s_scale_and_power() {
+    let d = desc(
+        "WorldBegin\n\
+         LightSource \"point\" \"rgb I\" [1 2 3] \"float scale\" 2 \"point3 from\" [1 0 0]\n\
+         AttributeBegin Translate 0 5 0\n\
+           LightSource \"point\" \"rgb I\" [1 1 1] \"float power\" 100\n\
+         AttributeEnd\n\
+         LightSource \"spot\" \"rgb I\" [1 1 1] \"float power\" 10 \"float coneangle\" 40 \"float conedeltaangle\" 10\n\
+         LightSource \"distant\" \"point3 from\" [0 0 0] \"point3 to\" [0 0 1] \"rgb L\" [2 2 2] \"float scale\" 1.5\n\
+         LightSource \"infinite\" \"rgb L\" [0.1 0.2 0.3]\n\
+         LightSource \"point\" \"blackbody I\" 3000 \"float scale\" 5\n\
+         AttributeBegin\n\
+           AreaLightSource \"diffuse\" \"rgb L\" [1 1 1] \"float power\" 20\n\
+           Shape \"bilinearmesh\" \"point3 P\" [0 0 0  2 0 0  0 0 1  2 0 1]\n\
+         AttributeEnd\n",
+    );
+    let LightDesc::Point { position, intensity } = &d.lights[0] else { panic!() };
+    assert_eq!((*position, *intensity), ([1.0, 0.0, 0.0], [2.0, 4.0, 6.0]));
+    let LightDesc::Point { position, intensity } = &d.lights[1] else { panic!() };
+    assert_eq!(*position, [0.0, 5.0, 0.0]);
+    close(intensity[0], 100.0 / (4.0 * PI), "point power");
+    let LightDesc::Spot { intensity, cone_angle, falloff_start, .. } = &d.lights[2] else { panic!() };
+    let (end, start) = (40f64.to_radians().cos(), 30f64.to_radians().cos());
+    close(intensity[0], 10.0 / (2.0 * PI * ((1.0 - start) + (start - end) / 2.0)), "spot power");
+    assert_eq!((*cone_angle, *falloff_start), (40.0, 30.0));
+    let LightDesc::Directional { direction, irradiance } = &d.lights[3] else { panic!() };
+    assert_eq!((*direction, *irradiance), ([0.0, 0.0, 1.0], [3.0, 3.0, 3.0]));
+    assert_eq!(d.render.background, [0.1, 0.2, 0.3]);
+    let LightDesc::Point { intensity, .. } = &d.lights[4] else { panic!() };
+    // Y of linear sRGB (the XYZ matrix's second row).
+    let y = 0.212_672_9 * intensity[0] + 0.715_152_2 * intensity[1] + 0.072_175 * intensity[2];
+    close(y, 5.0, "blackbody luminance times scale");
+    assert!(intensity[0] > intensity[2], "3000 K is red: {intensity:?}");
+    let ShapeDesc::Quad { emission: Some(l), .. } = d.shapes.last().unwrap() else { panic!("{:?}", d.shapes) };
+    close(l[0], 20.0 / (PI * 2.0), "area power");
+}
+
+fn camera(text: &str, w: u32, h: u32) -> CameraDesc {
+    desc(&format!("Film \"rgb\" \"integer xresolution\" {w} \"integer yresolution\" {h}\n{text}\nWorldBegin\n")).camera
+}
+
+/// pbrt's camera space is left-handed: a plain LookAt sees the world
+/// mirrored next to a right-handed camera (forward x up to the right),
+/// and a `Scale -1 1 1` before it undoes that; the fov spans the
+/// shorter side of the image; the camera's coordinate system is named.
+#[test]
+fn cameras_are_oriented_and_framed_as_pbrt_frames_them() {
+    let plain = camera("LookAt 1 2 3  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" 50", 200, 100);
+    assert!(plain.mirror);
+    assert_eq!(plain.position, [1.0, 2.0, 3.0]);
+    let dir = glam::Vec3::from(plain.look_at) - glam::Vec3::from(plain.position);
+    assert!((dir.normalize() + glam::Vec3::new(1.0, 2.0, 3.0).normalize()).length() < 1e-6);
+    close(plain.fov, 50.0, "landscape: vertical fov");
+    let flipped = camera("Scale -1 1 1\nLookAt 1 2 3  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" 50", 100, 200);
+    assert!(!flipped.mirror);
+    close(flipped.fov, 2.0 * (25f64.to_radians().tan() * 2.0).atan().to_degrees(), "portrait: fov across");
+    let lens = camera("Camera \"perspective\" \"float lensradius\" 0.1 \"float focaldistance\" 3", 10, 10);
+    assert_eq!((lens.aperture, lens.focus_distance), (0.1, Some(3.0)));
+    // CoordSysTransform "camera" puts a light at the eye.
+    let d = desc(
+        "LookAt 0 0 5  0 0 0  0 1 0\nCamera \"perspective\"\nWorldBegin\n\
+         AttributeBegin CoordSysTransform \"camera\" LightSource \"point\" AttributeEnd\n",
+    );
+    let LightDesc::Point { position, .. } = &d.lights[0] else { panic!() };
+    assert!((glam::Vec3::from(*position) - glam::Vec3::new(0.0, 0.0, 5.0)).length() < 1e-5, "{position:?}");
+}
+
+/// Transforms compose as pbrt composes them (each post-multiplies; a
+/// Transform's numbers are its columns); objects are instanced with the
+/// instance's transform after the definition's; ReverseOrientation and
+/// mirroring transforms turn which side of a surface is its front;
+/// Attribute "shape" sets defaults.
+#[test]
+fn transforms_instances_orientation_and_defaults() {
+    let d = desc(
+        "WorldBegin\n\
+         AttributeBegin Translate 1 0 0 Scale 2 2 2 Shape \"sphere\" \"float radius\" 0.5 AttributeEnd\n\
+         AttributeBegin Transform [1 0 0 0  0 1 0 0  0 0 1 0  0 3 0 1] ConcatTransform [2 0 0 0  0 2 0 0  0 0 2 0  0 0 0 1]\n\
+           Shape \"sphere\" AttributeEnd\n\
+         ObjectBegin \"ball\" Translate 0 0 1 Shape \"sphere\" ObjectEnd\n\
+         AttributeBegin Translate 5 0 0 ObjectInstance \"ball\" AttributeEnd\n\
+         Attribute \"shape\" \"float radius\" 0.25\n\
+         Shape \"sphere\"\n\
+         AttributeBegin ReverseOrientation\n\
+           Shape \"trianglemesh\" \"point3 P\" [0 0 0  1 0 0  0 1 0] \"integer indices\" [0 1 2]\n\
+         AttributeEnd\n\
+         Shape \"trianglemesh\" \"point3 P\" [0 0 0  1 0 0  0 1 0] \"integer indices\" [0 1 2]\n\
+         AttributeBegin Scale -1 1 1 Shape \"bilinearmesh\" \"point3 P\" [0 0 0  1 0 0  0 1 0  1 1 0] AttributeEnd\n",
+    );
+    let spheres: Vec<([f64; 3], f64)> = d
+        .shapes
+        .iter()
+        .filter_map(|s| if let ShapeDesc::Sphere { center, radius, .. } = s { Some((*center, *radius)) } else { None })
+        .collect();
+    assert_eq!(
+        spheres,
+        [([1.0, 0.0, 0.0], 1.0), ([0.0, 3.0, 0.0], 2.0), ([5.0, 0.0, 1.0], 1.0), ([0.0, 0.0, 0.0], 0.25)]
+    );
+    let tris: Vec<&Vec<u32>> = d
+        .shapes
+        .iter()
+        .filter_map(|s| if let ShapeDesc::Triangles { indices, .. } = s { Some(indices) } else { None })
+        .collect();
+    assert_eq!(tris, [&vec![0, 2, 1], &vec![0, 1, 2]], "ReverseOrientation turns the winding");
+    let Some(ShapeDesc::Quad { edge_u, edge_v, .. }) = d.shapes.last() else { panic!() };
+    // Mirrored in x: pbrt's front stays +z (the object's, turned by the
+    // mirror and back), so ours is u x v = +z.
+    let n = glam::Vec3::from(*edge_u).cross(glam::Vec3::from(*edge_v));
+    assert!(n.z > 0.0, "u {edge_u:?} v {edge_v:?}");
+}
+
+/// Materials map to their closest equivalents: diffuse, smooth
+/// dielectric (a named glass at 550 nm), smooth and rough conductors
+/// (named metals by their F0; roughness remapped to alpha = sqrt),
+/// coateddiffuse as cook-torrance (listed as a change), interface, and a
+/// medium inside a shape.
+#[test]
+fn materials_and_media_map_to_their_equivalents() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("m.pbrt");
+    let text = "WorldBegin\n\
+         MakeNamedMedium \"fog\" \"string type\" \"homogeneous\" \"rgb sigma_a\" [1 1 1] \"rgb sigma_s\" [2 2 2] \"float scale\" 0.5\n\
+         MakeNamedMaterial \"a\" \"string type\" \"diffuse\" \"rgb reflectance\" [0.1 0.2 0.3]\n\
+         MakeNamedMaterial \"b\" \"string type\" \"dielectric\" \"spectrum eta\" \"glass-BK7\"\n\
+         MakeNamedMaterial \"c\" \"string type\" \"conductor\" \"spectrum eta\" \"metal-Au-eta\" \"spectrum k\" \"metal-Au-k\"\n\
+         MakeNamedMaterial \"d\" \"string type\" \"conductor\" \"rgb reflectance\" [0.9 0.5 0.1] \"float roughness\" 0.04\n\
+         MakeNamedMaterial \"e\" \"string type\" \"coateddiffuse\" \"rgb reflectance\" [0.5 0.5 0.5] \"float roughness\" 0.01\n\
+         NamedMaterial \"a\"\n\
+         AttributeBegin MediumInterface \"fog\" \"\" Material \"interface\" Shape \"sphere\" AttributeEnd\n";
+    let c = pbrt::convert_text(&path, text, false).unwrap();
+    let m = &c.desc.materials;
+    assert!(matches!(m["a"], MaterialDesc::Diffuse { albedo: [0.1, 0.2, 0.3] }));
+    let MaterialDesc::Dielectric { ior, .. } = m["b"] else { panic!() };
+    close(ior, 1.5185, "BK7 at 550 nm");
+    let MaterialDesc::Mirror { reflectance } = m["c"] else { panic!() };
+    assert_eq!(reflectance, [1.0, 0.782, 0.343]);
+    let MaterialDesc::CookTorrance { specular, roughness, .. } = m["d"] else { panic!() };
+    assert_eq!(specular, [0.9, 0.5, 0.1]);
+    close(roughness, 0.2, "alpha = sqrt(0.04)");
+    assert!(matches!(m["e"], MaterialDesc::CookTorrance { .. }));
+    assert!(c.changes.iter().any(|l| l.contains("coateddiffuse")), "{:?}", c.changes);
+    let ShapeDesc::Sphere { material, interior, .. } = &c.desc.shapes[0] else { panic!() };
+    assert!(matches!(m[material.as_str()], MaterialDesc::Interface {}));
+    assert_eq!(interior.as_deref(), Some("fog"));
+    let photon_render::scene::desc::MediumDesc::Homogeneous { sigma_a, sigma_s, .. } = &c.desc.media["fog"] else {
+        panic!()
+    };
+    assert_eq!((*sigma_a, *sigma_s), ([0.5; 3], [1.0; 3]));
+}
+
+/// Bad input: one line naming the file, line and column (or the
+/// directive), exit status 2, and no image written.
+#[test]
+fn bad_input_is_one_located_line_and_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: &[(&str, &str, &str)] = &[
+        ("unterminated", "WorldBegin\nShape \"sphere\" \"string name\" \"abc\n", "2:30: unterminated string"),
+        ("directive", "WorldBegin\nFrobnicate 1 2\n", "2:1: unknown directive \"Frobnicate\""),
+        (
+            "type",
+            "WorldBegin\nShape \"sphere\" \"string radius\" \"abc\"\n",
+            "2:16: Shape \"sphere\": parameter \"radius\" must be a float",
+        ),
+        ("include", "WorldBegin\nInclude \"nowhere.pbrt\"\n", "2:1: Include \"nowhere.pbrt\": cannot read"),
+        (
+            "attribute",
+            "WorldBegin\nAttributeBegin\nAttributeEnd\nAttributeEnd\n",
+            "4:1: AttributeEnd without its AttributeBegin",
+        ),
+        ("unknown", "WorldBegin\nShape \"disk\"\n", "2:1: Shape \"disk\" is not read here"),
+        (
+            "param",
+            "WorldBegin\nShape \"sphere\" \"float wobble\" 2\n",
+            "2:16: Shape \"sphere\": parameter \"float wobble\" is not supported",
+        ),
+        ("order", "WorldBegin\nCamera \"perspective\"\n", "2:1: Camera after WorldBegin"),
+        ("material", "WorldBegin\nNamedMaterial \"nope\"\n", "2:1: NamedMaterial: no material \"nope\""),
+    ];
+    for (name, text, says) in cases {
+        let path = dir.path().join(format!("{name}.pbrt"));
+        std::fs::write(&path, text).unwrap();
+        let image = dir.path().join(format!("{name}.png"));
+        let out = exe().arg(&path).arg("-o").arg(&image).arg("--quiet").output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{name}: {stderr}");
+        assert!(stderr.contains(&format!("{name}.pbrt:{says}")), "{name}: {stderr}");
+        assert!(!image.exists(), "{name}: an image was written");
+    }
+}
+
+/// `--lenient` renders what the strict reader refuses, with a stated
+/// substitute and one warning per kind of thing left out, however many
+/// times it occurs.
+#[test]
+fn lenient_reading_warns_once_per_kind() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("lenient.pbrt");
+    std::fs::write(
+        &path,
+        "Film \"rgb\" \"integer xresolution\" 8 \"integer yresolution\" 8\nWorldBegin\n\
+         LightSource \"point\" \"point3 from\" [0 0 -2]\n\
+         Shape \"disk\"\nShape \"disk\" \"float radius\" 2\nShape \"cylinder\"\nShape \"sphere\" \"float wobble\" 1\n",
+    )
+    .unwrap();
+    let strict = exe().arg(&path).arg("-o").arg(dir.path().join("a.png")).arg("--quiet").output().unwrap();
+    assert_eq!(strict.status.code(), Some(2));
+    let out =
+        exe().arg(&path).arg("-o").arg(dir.path().join("b.png")).arg("--quiet").arg("--lenient").output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let warnings: Vec<&str> = stderr.lines().filter(|l| l.contains("warning")).collect();
+    assert_eq!(warnings.len(), 3, "disk, cylinder, wobble: {stderr}");
+    assert!(dir.path().join("b.png").exists());
+}
+
+/// With no -o, the image goes where the Film's "filename" says.
+#[test]
+fn the_film_names_the_default_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("film.pbrt");
+    std::fs::write(
+        &path,
+        "Film \"rgb\" \"integer xresolution\" 4 \"integer yresolution\" 4 \"string filename\" \"named.png\"\n\
+         Sampler \"independent\" \"integer pixelsamples\" 1\nWorldBegin\nShape \"sphere\"\n",
+    )
+    .unwrap();
+    let out = exe().current_dir(dir.path()).arg(&path).arg("--quiet").output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(dir.path().join("named.png").exists());
+    assert!(Path::new(&dir.path().join("named.png")).metadata().unwrap().len() > 0);
+}

@@ -48,14 +48,30 @@ fn erf(x: f64) -> f64 {
 }
 
 /// The Gaussian filter along one axis: its value at `x` (unnormalised),
-/// and its integral from -radius to `x`.
+/// and its integral from -radius to `x`. Where sigma is wide against the
+/// radius the closed form's two terms nearly cancel, so there the
+/// integral is summed from the exponential's series instead (term by
+/// term, g = sum over n >= 1 of (-1)^n (x^2n - r^2n) / (n! (2 sigma^2)^n)).
 fn gaussian_axis(x: f64, radius: f64, sigma: f64) -> (f64, f64) {
-    let floor = (-radius * radius / (2.0 * sigma * sigma)).exp();
-    let x = x.clamp(-radius, radius);
-    let value = ((-x * x / (2.0 * sigma * sigma)).exp() - floor).max(0.0);
+    let (r, a) = (radius, 1.0 / (2.0 * sigma * sigma));
+    let floor = (-r * r * a).exp();
+    let x = x.clamp(-r, r);
+    let value = ((-x * x * a).exp() - floor).max(0.0);
+    if r * r * a < 2.0 {
+        // Terms fall as (r^2 a)^n / n!: 40 of them leave under 1e-16.
+        let (mut sum, mut coef) = (0.0, 1.0);
+        let (mut x2n, mut r2n) = (1.0, 1.0);
+        for n in 1..40 {
+            coef *= -a / f64::from(n);
+            x2n *= x * x;
+            r2n *= r * r;
+            let odd = f64::from(2 * n + 1);
+            sum += coef * ((x2n * x + r2n * r) / odd - r2n * (x + r));
+        }
+        return (value, sum);
+    }
     let s2 = sigma * std::f64::consts::SQRT_2;
-    let integral =
-        sigma * (std::f64::consts::PI / 2.0).sqrt() * (erf(x / s2) - erf(-radius / s2)) - floor * (x + radius);
+    let integral = sigma * (std::f64::consts::PI / 2.0).sqrt() * (erf(x / s2) - erf(-r / s2)) - floor * (x + r);
     (value, integral)
 }
 
@@ -173,6 +189,7 @@ mod tests {
             PixelFilter::Tent2x2,
             PixelFilter::Gaussian { radius: 1.5, sigma: 0.5 },
             PixelFilter::Gaussian { radius: 1.0, sigma: 2.0 },
+            PixelFilter::Gaussian { radius: 1.0, sigma: 100.0 },
         ] {
             let extent = filter.radius();
             let (bins, n) = (40usize, 200_000usize);

@@ -1,8 +1,8 @@
 //! Bad input never crashes the loader: thousands of random mutations of
 //! every shipped scene go through it, and each comes back either as a
 //! scene or as a scene error naming the file (with a line inside it when
-//! it has one); random and mutated bytes go through the OBJ and MERL
-//! readers, which return a mesh, a BRDF or a message. A panic anywhere
+//! it has one); random and mutated bytes go through the OBJ, MERL and
+//! PLY readers, which return a mesh, a BRDF or a message. A panic anywhere
 //! fails the test with the input that caused it. One scene in
 //! `RENDER_EVERY` that loads is also rendered, tiny, which must not panic
 //! either. The shipped pbrt-v4 scenes (and the files they include) go
@@ -30,6 +30,11 @@ const BYTE_CASES: u64 = 3000;
 /// each case loads in microseconds.
 const SMALL_OBJ: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvn 0 0 -1\nvn 1 0 0\nvn 0 1 0\nvn 0 0 1\n\
 f 1//1 3//3 2//2\nf 1//1 2//2 4//4\nf 1//1 4//4 3//3\nf 2//2 3//3 4//4\n";
+
+/// A PLY file of a quad and a triangle with normals.
+const SMALL_PLY: &str = "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\nproperty float z\n\
+property float nx\nproperty float ny\nproperty float nz\nelement face 2\nproperty list uchar int vertex_indices\n\
+end_header\n0 0 0 0 0 1\n1 0 0 0 0 1\n1 1 0 0 0 1\n0 1 0 0 0 1\n0 0 1 0 0 1\n4 0 1 2 3\n3 0 1 4\n";
 
 const NUMBERS: &[&str] = &[
     "0",
@@ -347,14 +352,15 @@ fn render_tiny(path: &Path, text: &str) {
 }
 
 #[test]
-fn mutated_and_random_bytes_never_crash_the_obj_and_merl_readers() {
+fn mutated_and_random_bytes_never_crash_the_obj_merl_and_ply_readers() {
     let obj = std::fs::read(common::root().join("scenes/bunny.obj")).unwrap();
     // The first few hundred lines: vertices, normals and faces.
     let head: Vec<u8> = obj.split(|&b| b == b'\n').take(400).flat_map(|l| l.iter().copied().chain([b'\n'])).collect();
     let merl = small_merl();
+    let ply = SMALL_PLY.as_bytes().to_vec();
     for case in 0..BYTE_CASES {
         let mut rng = Rng::new(99, Pass::Test, case, 0);
-        for (kind, base) in [("OBJ", &head), ("MERL", &merl)] {
+        for (kind, base) in [("OBJ", &head), ("MERL", &merl), ("PLY", &ply)] {
             let mut bytes = base.clone();
             match rng.below(4) {
                 0 => bytes = (0..rng.below(4096)).map(|_| rng.below(256) as u8).collect(),
@@ -371,6 +377,8 @@ fn mutated_and_random_bytes_never_crash_the_obj_and_merl_readers() {
             let ok = catch_unwind(AssertUnwindSafe(|| {
                 if kind == "OBJ" {
                     let _ = photon_render::scene::obj_from_bytes(&bytes, Mat4::IDENTITY, Mat3::IDENTITY);
+                } else if kind == "PLY" {
+                    let _ = photon_render::scene::ply::ply_from_bytes(&bytes, Mat4::IDENTITY, Mat3::IDENTITY);
                 } else {
                     let _ = photon_render::material::Measured::from_bytes(&bytes);
                 }

@@ -275,6 +275,17 @@ fn bad_input_is_one_located_line_and_exit_2() {
         ),
         ("order", "WorldBegin\nCamera \"perspective\"\n", "2:1: Camera after WorldBegin"),
         ("material", "WorldBegin\nNamedMaterial \"nope\"\n", "2:1: NamedMaterial: no material \"nope\""),
+        ("unclosed", "WorldBegin\nAttributeBegin\nShape \"sphere\"\n", "2:1: this AttributeBegin is never closed"),
+        (
+            "nesting",
+            "WorldBegin\nObjectBegin \"o\"\nAttributeEnd\n",
+            "3:1: AttributeEnd closes the ObjectBegin at line 2",
+        ),
+        (
+            "twice",
+            "WorldBegin\nShape \"sphere\" \"float radius\" [1 2]\n",
+            "2:1: Shape \"sphere\": parameter \"radius\" needs one value",
+        ),
     ];
     for (name, text, says) in cases {
         let path = dir.path().join(format!("{name}.pbrt"));
@@ -329,4 +340,99 @@ fn the_film_names_the_default_output() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(dir.path().join("named.png").exists());
     assert!(Path::new(&dir.path().join("named.png")).metadata().unwrap().len() > 0);
+}
+
+/// A truncated PLY file named by a plymesh: exit 2, one line naming the
+/// PLY file, no image.
+#[test]
+fn a_truncated_ply_file_is_one_line_and_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let ply = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
+               element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n";
+    std::fs::write(dir.path().join("cut.ply"), ply).unwrap();
+    let path = dir.path().join("cut.pbrt");
+    std::fs::write(&path, "WorldBegin\nShape \"plymesh\" \"string filename\" \"cut.ply\"\n").unwrap();
+    let image = dir.path().join("cut.png");
+    let out = exe().arg(&path).arg("-o").arg(&image).arg("--quiet").output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("cut.ply") && stderr.contains("cannot be read"), "{stderr}");
+    assert!(!image.exists());
+}
+
+/// A plymesh is read in place (its file named relative to a converted
+/// scene written elsewhere), placed by the transform, and renders as
+/// the same triangles written inline.
+#[test]
+fn ply_meshes_render_as_the_same_triangles_inline() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("meshes")).unwrap();
+    let ply = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n\
+               element face 1\nproperty list uchar int vertex_indices\nend_header\n\
+               -1 -1 0\n1 -1 0\n1 1 0\n-1 1 0\n4 0 1 2 3\n";
+    std::fs::write(dir.path().join("meshes/square.ply"), ply).unwrap();
+    let head = "Film \"rgb\" \"integer xresolution\" 16 \"integer yresolution\" 16\nSampler \"independent\" \"integer pixelsamples\" 4\n\
+                LookAt 0 0 5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" 40\nWorldBegin\n\
+                LightSource \"point\" \"point3 from\" [0 0 3] \"rgb I\" [5 5 5]\nTranslate 0.2 0 0\n";
+    let by_ply = format!("{head}Shape \"plymesh\" \"string filename\" \"meshes/square.ply\"\n");
+    let inline = format!(
+        "{head}Shape \"trianglemesh\" \"point3 P\" [-1 -1 0  1 -1 0  1 1 0  -1 1 0] \"integer indices\" [0 1 2  0 2 3]\n"
+    );
+    std::fs::write(dir.path().join("ply.pbrt"), by_ply).unwrap();
+    std::fs::write(dir.path().join("inline.pbrt"), inline).unwrap();
+    let o = Overrides::default();
+    let a = render(&build::load(&dir.path().join("ply.pbrt"), &o).unwrap(), 2);
+    let b = render(&build::load(&dir.path().join("inline.pbrt"), &o).unwrap(), 2);
+    assert!(a.pixels.iter().any(|p| p.y > 0.0));
+    assert_eq!(a.pixels, b.pixels);
+    let out = dir.path().join("elsewhere");
+    std::fs::create_dir(&out).unwrap();
+    let target = out.join("ply.toml");
+    let status =
+        exe().arg("convert").arg(dir.path().join("ply.pbrt")).arg("-o").arg(&target).arg("--quiet").output().unwrap();
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    let text = std::fs::read_to_string(&target).unwrap();
+    // Named from the converted scene's folder: up one, into meshes/.
+    let rel = ["..", "meshes", "square.ply"].join("/");
+    assert!(text.contains(&format!("file = \"{rel}\"")), "{text}");
+    assert_eq!(render(&build::load(&target, &o).unwrap(), 2).pixels, a.pixels);
+}
+
+/// What pbrt-v4 does at the edges: a repeated parameter's last value
+/// counts; `Option` and `ActiveTransform` parse; media with dotted names
+/// are found; an area light's `power` spreads over the transformed area;
+/// instanced and interface shapes do not emit; a candle's blackbody
+/// (outside sRGB) is clipped, not refused.
+#[test]
+fn pbrt_edge_cases() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("e.pbrt");
+    let text = "Option \"bool disablepixeljitter\" true\nOption \"seed\" 7\n\
+         ActiveTransform EndTime\nTranslate 100 0 0\nActiveTransform All\n\
+         WorldBegin\n\
+         MakeNamedMedium \"fog.001\" \"string type\" \"homogeneous\" \"rgb sigma_a\" [1 1 1] \"rgb sigma_s\" [1 1 1]\n\
+         AttributeBegin MediumInterface \"fog.001\" \"\" Material \"interface\" Shape \"sphere\" \"float radius\" 1 \"float radius\" 2 AttributeEnd\n\
+         AttributeBegin Scale 2 2 2\n\
+           AreaLightSource \"diffuse\" \"rgb L\" [1 1 1] \"float power\" 10\n\
+           Shape \"trianglemesh\" \"point3 P\" [0 0 0  1 0 0  0 1 0] \"integer indices\" [0 1 2]\n\
+           ObjectBegin \"lamp\" Shape \"sphere\" ObjectEnd\n\
+         AttributeEnd\n\
+         ObjectInstance \"lamp\"\n\
+         LightSource \"point\" \"blackbody I\" 1800\n";
+    let c = pbrt::convert_text(&path, text, true).unwrap();
+    let d = &c.desc;
+    assert_eq!(d.render.seed, 7);
+    let ShapeDesc::Sphere { radius, interior, emission, .. } = &d.shapes[0] else { panic!("{:?}", d.shapes) };
+    assert_eq!((*radius, interior.as_deref(), *emission), (2.0, Some("fog_001"), None));
+    let ShapeDesc::Triangles { emission: Some(l), .. } = &d.shapes[1] else { panic!("{:?}", d.shapes[1]) };
+    // The triangle's area in the world: 0.5 x 2 x 2 = 2.
+    close(l[0], 10.0 / (PI * 2.0), "power over the world area");
+    let ShapeDesc::Sphere { emission, .. } = &d.shapes[2] else { panic!() };
+    assert_eq!(*emission, None, "instances do not emit");
+    let LightDesc::Point { intensity, .. } = &d.lights[0] else { panic!() };
+    assert!(intensity.iter().all(|&c| c >= 0.0) && intensity[0] > intensity[1], "{intensity:?}");
+    assert!(c.changes.iter().any(|l| l.contains("disablepixeljitter")), "{:?}", c.changes);
+    // The EndTime translate moved nothing.
+    assert_eq!(d.camera.position, [0.0, 0.0, 0.0]);
 }

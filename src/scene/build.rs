@@ -41,12 +41,19 @@ pub fn load(path: &Path, overrides: &Overrides) -> Result<Loaded> {
     if super::pbrt::is_pbrt(path) {
         return load_pbrt(path, overrides);
     }
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Scene {
+    parse(path, &read_scene(path)?, overrides)
+}
+
+/// The text of the scene file at `path`.
+///
+/// # Errors
+/// It cannot be read (named).
+pub fn read_scene(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|e| Error::Scene {
         file: path.to_path_buf(),
         at: None,
         msg: format!("cannot read scene: {e}"),
-    })?;
-    parse(path, &text, overrides)
+    })
 }
 
 /// Load a pbrt-v4 scene: converted to the TOML scene `photon-render
@@ -58,12 +65,7 @@ pub fn load(path: &Path, overrides: &Overrides) -> Result<Loaded> {
 /// As [`super::pbrt::read`], or a converted value the scene refuses
 /// (named by its key; the converted text has no lines to point at).
 pub fn load_pbrt(path: &Path, overrides: &Overrides) -> Result<Loaded> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Scene {
-        file: path.to_path_buf(),
-        at: None,
-        msg: format!("cannot read scene: {e}"),
-    })?;
-    parse_pbrt(path, &text, overrides)
+    parse_pbrt(path, &read_scene(path)?, overrides)
 }
 
 /// [`load_pbrt`] of the text `pbrt` of the file at `path`.
@@ -612,8 +614,20 @@ fn shape_geometry(ctx: &Ctx, i: usize, sd: &ShapeDesc, dir: &Path, warnings: &mu
                 placement(ctx, &[Key::Name("shapes"), Key::Index(i)], *scale, rotate.as_ref(), *translate)?;
             let (m, linear) = general(ctx, &at("transform"), transform.as_ref(), m, linear)?;
             let path = dir.join(file);
-            let (mesh, bad) =
-                load_obj(&path, m, linear).map_err(|msg| ctx.err(&at("file"), format!("{}: {msg}", path.display())))?;
+            let is_ply = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("ply"));
+            let (mesh, bad) = if is_ply {
+                let (mesh, bad, fanned) = super::ply::load_ply(&path, m, linear)
+                    .map_err(|msg| ctx.err(&at("file"), format!("{}: {msg}", path.display())))?;
+                if fanned > 0 {
+                    warnings.push(format!(
+                        "{}: {fanned} faces of more than four vertices, cut into triangles fanned from their first",
+                        path.display()
+                    ));
+                }
+                (mesh, bad)
+            } else {
+                load_obj(&path, m, linear).map_err(|msg| ctx.err(&at("file"), format!("{}: {msg}", path.display())))?
+            };
             if bad > 0 {
                 warnings.push(format!(
                     "{}: {bad} vertex normals cannot be normalised; each is replaced by the mean of its faces' normals",

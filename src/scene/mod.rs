@@ -19,6 +19,7 @@ pub mod desc;
 pub mod mesh;
 mod obj;
 pub mod pbrt;
+pub mod ply;
 mod settings;
 mod validate;
 

@@ -10,13 +10,13 @@
 //! and listed in [`Converted::changes`].
 
 use super::params::Params;
-use super::parser::{Arg, Directive, Loc, Param};
+use super::parser::{Arg, Directive, Loc, Param, one_line};
 use super::spectrum::{self, Kind, Spectrum};
 use super::transform;
 use crate::error::Result;
 use crate::scene::desc::{
-    CameraDesc, LightDesc, MaterialDesc, MaxDepthDesc, MediumDesc, PhotonsDesc, RadiosityDesc, RenderDesc, SceneDesc,
-    ShapeDesc, SppmDesc, V3,
+    CameraDesc, LightDesc, MaterialDesc, MaxDepthDesc, MediumDesc, PhotonsDesc, RadiosityDesc, RenderDesc, ScaleDesc,
+    SceneDesc, ShapeDesc, SppmDesc, V3,
 };
 use glam::{DMat4, DVec3};
 use std::collections::{BTreeMap, HashMap};
@@ -87,7 +87,7 @@ struct Converter {
     /// Kinds of things already listed as changed (each listed once).
     listed: BTreeMap<String, usize>,
     state: State,
-    stack: Vec<(State, Loc)>,
+    stack: Vec<(State, Loc, Nest)>,
     named_cs: HashMap<String, DMat4>,
     options: Options,
     in_world: bool,
@@ -104,6 +104,20 @@ struct Converter {
     objects: HashMap<String, Vec<Stored>>,
     /// The object being defined, and its shapes so far.
     defining: Option<(String, Vec<Stored>)>,
+    /// pbrt's medium names to ours (`None`: left out, as vacuum).
+    medium_names: HashMap<String, Option<String>>,
+    /// While `ActiveTransform EndTime` holds, transforms change nothing
+    /// (the start transform is the one rendered).
+    end_time_only: bool,
+    /// `Option "seed"`.
+    seed: Option<u64>,
+}
+
+/// What an entry of the attribute stack was opened by.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Nest {
+    Attribute,
+    Object,
 }
 
 /// The default material: pbrt's `diffuse` of reflectance 0.5.
@@ -145,16 +159,17 @@ pub fn convert(directives: &[Directive], root: &Path, lenient: bool) -> Result<C
         background: DVec3::ZERO,
         objects: HashMap::new(),
         defining: None,
+        medium_names: HashMap::new(),
+        end_time_only: false,
+        seed: None,
     };
     c.materials.insert(DEFAULT_MATERIAL.into(), MaterialDesc::Diffuse { albedo: [0.5; 3] });
     for d in directives {
         c.directive(d)?;
     }
-    if let Some((name, _)) = &c.defining {
-        let loc = directives.last().map(|d| d.loc.clone());
-        if let Some(loc) = loc {
-            return Err(loc.err(format!("ObjectBegin \"{name}\" has no ObjectEnd")));
-        }
+    if let Some((_, begin, nest)) = c.stack.last() {
+        let what = if *nest == Nest::Object { "ObjectBegin" } else { "AttributeBegin" };
+        return Err(begin.err(format!("this {what} is never closed")));
     }
     c.finish()
 }
@@ -186,14 +201,25 @@ fn illuminant_rgb(s: &Spectrum, loc: &Loc, what: &str) -> Result<DVec3> {
     Ok(match s {
         Spectrum::Rgb(rgb) => *rgb,
         Spectrum::Blackbody(t) => spectrum::blackbody_rgb(*t),
-        Spectrum::Constant(_) => DVec3::ONE,
+        // A flat spectrum is the equal-energy white, of luminance 1.
+        Spectrum::Constant(_) => {
+            let rgb = spectrum::samples_rgb(&[(360.0, 1.0), (830.0, 1.0)], Kind::Illuminant);
+            rgb / (0.212_672_9 * rgb.x + 0.715_152_2 * rgb.y + 0.072_175 * rgb.z)
+        }
         Spectrum::Samples(samples) => {
             let rgb = spectrum::samples_rgb(samples, Kind::Illuminant);
             let y = 0.2126 * rgb.x + 0.7152 * rgb.y + 0.0722 * rgb.z;
             if y > 0.0 { rgb / y } else { DVec3::ZERO }
         }
-        Spectrum::Named(name) if name.starts_with("stdillum-") || name == "illum-acesD60" => DVec3::ONE,
-        Spectrum::Named(name) => return Err(loc.err(format!("{what}: unknown named spectrum \"{name}\""))),
+        // The colour space's own white; illuminant A is by definition a
+        // blackbody at 2856 K.
+        Spectrum::Named(name) if name == "stdillum-D65" => DVec3::ONE,
+        Spectrum::Named(name) if name == "stdillum-A" => spectrum::blackbody_rgb(2856.0),
+        Spectrum::Named(name) => {
+            return Err(
+                loc.err(format!("{what}: the illuminant {name:?} is not known here (stdillum-D65, stdillum-A)"))
+            );
+        }
         Spectrum::Texture(_) => return Err(loc.err(format!("{what}: a light's spectrum cannot be a texture"))),
     })
 }
@@ -216,7 +242,7 @@ impl Converter {
         let n = self.listed.entry(kind.to_string()).or_insert(0);
         *n += 1;
         if *n == 1 {
-            self.changes.push(format!("{}:{}:{}: {msg}", loc.file.display(), loc.at.line, loc.at.col));
+            self.changes.push(one_line(&format!("{}:{}:{}: {msg}", loc.file.display(), loc.at.line, loc.at.col)));
         }
         Ok(())
     }
@@ -226,7 +252,7 @@ impl Converter {
         let n = self.listed.entry(kind.to_string()).or_insert(0);
         *n += 1;
         if *n == 1 {
-            self.changes.push(format!("{}:{}:{}: {msg}", loc.file.display(), loc.at.line, loc.at.col));
+            self.changes.push(one_line(&format!("{}:{}:{}: {msg}", loc.file.display(), loc.at.line, loc.at.col)));
         }
     }
 
@@ -257,12 +283,15 @@ impl Converter {
     }
 
     fn concat(&mut self, m: DMat4) {
-        self.state.ctm *= m;
+        if !self.end_time_only {
+            self.state.ctm *= m;
+        }
     }
 
     fn directive(&mut self, d: &Directive) -> Result<()> {
         match d.name.as_str() {
-            "Identity" => self.state.ctm = DMat4::IDENTITY,
+            "Identity" if !self.end_time_only => self.state.ctm = DMat4::IDENTITY,
+            "Identity" => {}
             "Translate" => self.concat(transform::translate(DVec3::from(numbers::<3>(d)))),
             "Scale" => self.concat(transform::scale(DVec3::from(numbers::<3>(d)))),
             "Rotate" => {
@@ -283,11 +312,13 @@ impl Converter {
             }
             "Transform" | "ConcatTransform" => {
                 let m = transform::from_numbers(&numbers::<16>(d));
-                if m.determinant() == 0.0 || !m.is_finite() {
+                if m.determinant() == 0.0 {
                     return Err(d.loc.err(format!("{}: the matrix is singular", d.name)));
                 }
                 if d.name == "Transform" {
-                    self.state.ctm = m;
+                    if !self.end_time_only {
+                        self.state.ctm = m;
+                    }
                 } else {
                     self.concat(m);
                 }
@@ -303,16 +334,29 @@ impl Converter {
                 }
             }
             "TransformTimes" | "ActiveTransform" => {
-                self.unsupported(&d.loc, &d.name, format!("{}: motion blur is not rendered", d.name))?;
+                // Motion: the start transform is the one kept.
+                let word = str_arg(d, 0);
+                if d.name == "ActiveTransform" && !["StartTime", "EndTime", "All"].contains(&word) {
+                    return Err(d.loc.err(format!("ActiveTransform {word}: StartTime, EndTime or All")));
+                }
+                self.end_time_only = word == "EndTime";
+                let msg = format!("{}: motion blur is not rendered (the start transform is used)", d.name);
+                self.unsupported(&d.loc, "motion", msg)?;
             }
             "ReverseOrientation" => self.state.reverse = !self.state.reverse,
-            "AttributeBegin" | "TransformBegin" => self.stack.push((self.state.clone(), d.loc.clone())),
-            "AttributeEnd" | "TransformEnd" => {
-                let Some((state, _)) = self.stack.pop() else {
-                    return Err(d.loc.err(format!("{} without its {}", d.name, d.name.replace("End", "Begin"))));
-                };
-                self.state = state;
+            "AttributeBegin" | "TransformBegin" => {
+                self.stack.push((self.state.clone(), d.loc.clone(), Nest::Attribute))
             }
+            "AttributeEnd" | "TransformEnd" => match self.stack.pop() {
+                Some((state, _, Nest::Attribute)) => self.state = state,
+                Some((_, begin, Nest::Object)) => {
+                    return Err(d.loc.err(format!(
+                        "{} closes the ObjectBegin at line {} (an ObjectEnd is missing)",
+                        d.name, begin.at.line
+                    )));
+                }
+                None => return Err(d.loc.err(format!("{} without its {}", d.name, d.name.replace("End", "Begin")))),
+            },
             "Attribute" => {
                 let target = str_arg(d, 0);
                 if !["shape", "light", "material", "medium", "texture"].contains(&target) {
@@ -325,9 +369,16 @@ impl Converter {
                 list.extend(d.params.iter().cloned());
             }
             "Option" => {
-                for p in &d.params {
-                    let msg = format!("Option \"{}\" is not supported", p.name);
-                    self.unsupported(&p.loc, "Option", msg)?;
+                // "name" or "type name", then its value.
+                let name = str_arg(d, 0).split_whitespace().last().unwrap_or_default().to_string();
+                let value = str_arg(d, 1).to_string();
+                if name == "seed" {
+                    self.seed = Some(
+                        value.parse().map_err(|_| d.loc.err(format!("Option \"seed\": {value:?} is not a seed")))?,
+                    );
+                } else {
+                    let msg = format!("Option {name:?} is not applied");
+                    self.unsupported(&d.loc, &format!("Option {name}"), msg)?;
                 }
             }
             "ColorSpace" => {
@@ -408,13 +459,17 @@ impl Converter {
             "MediumInterface" => {
                 let inside = str_arg(d, 0).to_string();
                 let outside = if d.args.len() > 1 { str_arg(d, 1).to_string() } else { inside.clone() };
-                for m in [&inside, &outside] {
-                    if !m.is_empty() && !self.media.contains_key(m) {
-                        return Err(d.loc.err(format!("MediumInterface: no medium \"{m}\" (MakeNamedMedium)")));
+                let ours = |m: &str| -> Result<String> {
+                    if m.is_empty() {
+                        return Ok(String::new());
                     }
-                }
-                self.state.inside = inside;
-                self.state.outside = outside;
+                    match self.medium_names.get(m) {
+                        Some(name) => Ok(name.clone().unwrap_or_default()),
+                        None => Err(d.loc.err(format!("MediumInterface: no medium {m:?} (MakeNamedMedium)"))),
+                    }
+                };
+                self.state.inside = ours(&inside)?;
+                self.state.outside = ours(&outside)?;
             }
             "LightSource" => {
                 self.world_only(d)?;
@@ -426,8 +481,19 @@ impl Converter {
             }
             "Shape" => {
                 self.world_only(d)?;
-                if let Some((_, shapes)) = &mut self.defining {
-                    shapes.push(Stored { directive: d.clone(), state: self.state.clone() });
+                if self.defining.is_some() {
+                    let mut state = self.state.clone();
+                    if let Some(area) = state.area.take() {
+                        // As pbrt-v4: no area lights in instanced objects.
+                        self.approximate(
+                            "instanced emitter",
+                            &area.loc,
+                            "AreaLightSource inside ObjectBegin: instances do not emit (as in pbrt-v4)".into(),
+                        );
+                    }
+                    if let Some((_, shapes)) = &mut self.defining {
+                        shapes.push(Stored { directive: d.clone(), state });
+                    }
                 } else {
                     let state = self.state.clone();
                     self.shape(d, &state)?;
@@ -442,15 +508,20 @@ impl Converter {
                 if self.objects.contains_key(&name) {
                     return Err(d.loc.err(format!("ObjectBegin: \"{name}\" is defined twice")));
                 }
-                self.stack.push((self.state.clone(), d.loc.clone()));
+                self.stack.push((self.state.clone(), d.loc.clone(), Nest::Object));
                 self.defining = Some((name, Vec::new()));
             }
             "ObjectEnd" => {
+                if self.stack.last().is_some_and(|e| e.2 == Nest::Attribute) {
+                    return Err(d
+                        .loc
+                        .err("ObjectEnd inside an AttributeBegin of its object (an AttributeEnd is missing)"));
+                }
                 let Some((name, shapes)) = self.defining.take() else {
                     return Err(d.loc.err("ObjectEnd without its ObjectBegin"));
                 };
                 self.objects.insert(name, shapes);
-                if let Some((state, _)) = self.stack.pop() {
+                if let Some((state, _, _)) = self.stack.pop() {
                     self.state = state;
                 }
             }
@@ -570,7 +641,12 @@ impl Converter {
     fn material(&mut self, ty: &str, p: &Params, name: Option<&str>) -> Result<String> {
         let what = p.what.clone();
         let desc = match ty {
-            "diffuse" => MaterialDesc::Diffuse { albedo: v3(self.reflectance(p, "reflectance", DVec3::splat(0.5))?) },
+            "diffuse" => {
+                let albedo = self.reflectance(p, "reflectance", DVec3::splat(0.5))?;
+                // A sampled spectrum's rounding may overshoot 1 a little.
+                let albedo = if albedo.max_element() <= 1.001 { albedo.min(DVec3::ONE) } else { albedo };
+                MaterialDesc::Diffuse { albedo: v3(albedo) }
+            }
             "dielectric" | "thindielectric" => {
                 let ior = self.eta(p, "eta")? as f32;
                 if ty == "thindielectric" {
@@ -592,20 +668,31 @@ impl Converter {
                     self.conductor_f0(p)?
                 };
                 match self.alpha(p, "")? {
-                    None => MaterialDesc::Mirror { reflectance: v3(f0) },
+                    None => {
+                        self.approximate(
+                            "smooth conductor",
+                            &p.loc,
+                            format!("{what}: a smooth conductor as a mirror of its F0 (no rise toward grazing angles)"),
+                        );
+                        MaterialDesc::Mirror { reflectance: v3(f0) }
+                    }
                     Some(alpha) => {
                         self.approximate(
                             "rough conductor",
                             &p.loc,
                             format!(
-                                "{what}: a rough conductor as cook-torrance (specular = its F0, Beckmann m = GGX alpha)"
+                                "{what}: a rough conductor as cook-torrance of specular F0 (Fresnel held at 1), \
+                                 Beckmann m = GGX alpha"
                             ),
                         );
+                        // Cook-Torrance's Fresnel is a dielectric's: an
+                        // index this high holds it at 1, so F0 is the
+                        // colour.
                         MaterialDesc::CookTorrance {
                             albedo: [0.0; 3],
                             specular: v3(f0),
                             roughness: alpha.clamp(1e-3, 1.0) as f32,
-                            ior: 1.5,
+                            ior: 1e4,
                         }
                     }
                 }
@@ -759,10 +846,14 @@ impl Converter {
         let defaults = self.defaults("medium");
         let p = Params::new(format!("MakeNamedMedium \"{name}\""), d.loc.clone(), &d.params, &defaults);
         let ty = p.string("type", "")?;
+        if self.medium_names.contains_key(&name) {
+            return Err(d.loc.err(format!("MakeNamedMedium: {name:?} is defined twice")));
+        }
         if ty != "homogeneous" {
-            let msg = format!("MakeNamedMedium \"{name}\": medium type \"{ty}\" is not read here (left out)");
+            let msg = format!("MakeNamedMedium {name:?}: medium type {ty:?} is not read here (left out: vacuum)");
             self.unsupported(&d.loc, &format!("medium {ty}"), msg)?;
             p.ignore_all();
+            self.medium_names.insert(name, None);
             return Ok(());
         }
         if p.has("preset") {
@@ -786,14 +877,16 @@ impl Converter {
         }
         p.float("Lescale", 1.0)?;
         self.unused(&p)?;
+        // Named as pbrt names it, as far as a TOML key allows.
+        let mut ours = sanitize(&name);
+        while self.media.contains_key(&ours) {
+            ours.push('_');
+        }
         self.media.insert(
-            sanitize(&name),
+            ours.clone(),
             MediumDesc::Homogeneous { sigma_a: v3(sigma_a * scale), sigma_s: v3(sigma_s * scale), g: g as f32 },
         );
-        // Media are named as pbrt names them (sanitised) in the scene.
-        if sanitize(&name) != name {
-            self.approximate("medium name", &d.loc, format!("medium \"{name}\" renamed \"{}\"", sanitize(&name)));
-        }
+        self.medium_names.insert(name, Some(ours));
         Ok(())
     }
 
@@ -819,7 +912,9 @@ impl Converter {
                 let cone = p.float("coneangle", 30.0)?;
                 let delta = p.float("conedeltaangle", 5.0)?;
                 let power = p.float("power", -1.0)?;
-                let (cos_end, cos_start) = (cone.to_radians().cos(), (cone - delta).to_radians().cos());
+                // pbrt takes cos(cone - delta): past zero the angle folds back.
+                let start = (cone - delta).abs().min(cone);
+                let (cos_end, cos_start) = (cone.to_radians().cos(), start.to_radians().cos());
                 let k = if power > 0.0 {
                     power / (2.0 * std::f64::consts::PI * ((1.0 - cos_start) + (cos_start - cos_end) / 2.0))
                 } else {
@@ -827,12 +922,15 @@ impl Converter {
                 };
                 let position = m.transform_point3(from);
                 let axis = m.transform_vector3(to - from);
+                if axis.length() == 0.0 {
+                    return Err(d.loc.err("LightSource \"spot\": \"from\" and \"to\" are one point"));
+                }
                 self.lights.push(LightDesc::Spot {
                     position: v3(position),
                     look_at: v3(position + axis),
                     intensity: v3(rgb * scale * k),
                     cone_angle: cone as f32,
-                    falloff_start: (cone - delta).clamp(0.0, cone) as f32,
+                    falloff_start: start as f32,
                 });
             }
             "distant" => {
@@ -841,6 +939,9 @@ impl Converter {
                 let to = p.triple("to", &["point3"], DVec3::Z)?;
                 let e = p.float("illuminance", -1.0)?;
                 let k = if e > 0.0 { e } else { 1.0 };
+                if m.transform_vector3(to - from).length() == 0.0 {
+                    return Err(d.loc.err("LightSource \"distant\": \"from\" and \"to\" are one point"));
+                }
                 self.lights.push(LightDesc::Directional {
                     direction: v3(m.transform_vector3(to - from)),
                     irradiance: v3(rgb * scale * k),
@@ -912,13 +1013,27 @@ impl Converter {
         Ok(())
     }
 
-    /// Emission for a shape of (pbrt object-space) pieces of `areas`.
+    /// Emission for a shape whose pieces (triangles or patches, in the
+    /// world; a sphere's in its own space, as pbrt-v4 measures quadrics)
+    /// have `areas`.
     fn emission(&mut self, state: &State, areas: &[f64]) -> Option<V3> {
         let area = state.area.as_ref()?;
+        if matches!(self.materials.get(&state.material), Some(MaterialDesc::Interface {})) {
+            let loc = area.loc.clone();
+            self.approximate(
+                "interface emitter",
+                &loc,
+                "AreaLightSource on an interface material: it does not emit (as in pbrt-v4)".into(),
+            );
+            return None;
+        }
         let Some(power) = area.power else { return Some(v3(area.l)) };
         // pbrt-v4 makes one light per triangle or patch, each emitting
         // `power` over its own area.
         let mean = areas.iter().sum::<f64>() / areas.len().max(1) as f64;
+        if mean.is_nan() || mean <= 0.0 {
+            return None;
+        }
         if areas.iter().any(|a| (a - mean).abs() > 1e-4 * mean) {
             let loc = area.loc.clone();
             self.approximate(
@@ -934,10 +1049,13 @@ impl Converter {
 
     fn shape(&mut self, d: &Directive, state: &State) -> Result<()> {
         let ty = str_arg(d, 0).to_string();
-        let defaults = self.defaults("shape");
+        // The Attribute defaults where the shape was written (an
+        // instance's where its object was defined).
+        let defaults = state.defaults.get("shape").cloned().unwrap_or_default();
         let p = Params::new(format!("Shape \"{ty}\""), d.loc.clone(), &d.params, &defaults);
         let material = state.material.clone();
-        let interior = (!state.inside.is_empty()).then(|| sanitize(&state.inside));
+        // A medium inside only where the interface changes medium.
+        let interior = (!state.inside.is_empty() && state.inside != state.outside).then(|| state.inside.clone());
         if state.inside != state.outside && !state.outside.is_empty() && state.outside != self.options.camera_medium {
             self.approximate(
                 "outside medium",
@@ -997,7 +1115,7 @@ impl Converter {
                 for ignored in ["uv", "S", "faceIndices"] {
                     p.ignore(ignored);
                 }
-                self.triangles(d, &ty, state, pts, &indices, normals, material, interior)?;
+                self.triangles(d, &ty, state, (pts, &indices, normals), None, material, interior)?;
             }
             "bilinearmesh" => {
                 let pts =
@@ -1036,8 +1154,17 @@ impl Converter {
                     quads.push([p00, p10, p01, p11]);
                     tris.extend([q[0], q[1], q[3], q[0], q[3], q[2]]);
                 }
+                // Each patch's area in the world (two triangles' for one
+                // that is not flat).
+                let world = |p: DVec3| m.transform_point3(p);
+                let areas: Vec<f64> = quads
+                    .iter()
+                    .map(|q| {
+                        let [a, b, c, e] = q.map(world);
+                        0.5 * ((b - a).cross(e - a).length() + (e - a).cross(c - a).length())
+                    })
+                    .collect();
                 if all_quads {
-                    let areas: Vec<f64> = quads.iter().map(|q| (q[1] - q[0]).cross(q[2] - q[0]).length()).collect();
                     let emission = self.emission(state, &areas);
                     for [p00, p10, p01, _] in quads {
                         let (o, mut u, mut v) =
@@ -1063,8 +1190,55 @@ impl Converter {
                         &d.loc,
                         "Shape \"bilinearmesh\": patches that are not flat parallelograms (or have normals) are cut into two triangles each".into(),
                     );
-                    self.triangles(d, &ty, state, pts, &tris, normals, material, interior)?;
+                    self.triangles(d, &ty, state, (pts, &tris, normals), Some(&areas), material, interior)?;
                 }
+            }
+            "plymesh" => {
+                let file = p.string("filename", "")?;
+                if file.is_empty() {
+                    return Err(d.loc.err("Shape \"plymesh\": no \"string filename\""));
+                }
+                if p.has("displacement") {
+                    p.ignore("displacement");
+                    self.unsupported(&d.loc, "displacement", "Shape \"plymesh\": displacement is not applied".into())?;
+                }
+                p.ignore("edgelength");
+                if state.reverse {
+                    let msg = "Shape \"plymesh\": ReverseOrientation is not applied to a PLY mesh".to_string();
+                    self.unsupported(&d.loc, "reversed ply", msg)?;
+                }
+                let path = self.file_ref(&d.loc, &file);
+                // pbrt's `power` needs the triangles' areas in the world.
+                let areas = if state.area.as_ref().is_some_and(|a| a.power.is_some()) {
+                    let full = self.root.join(&path);
+                    let bytes = std::fs::read(&full)
+                        .map_err(|e| d.loc.err(format!("Shape \"plymesh\": cannot read {} ({e})", full.display())))?;
+                    let (parts, _) = super::super::ply::parts_from_bytes(&bytes)
+                        .map_err(|e| d.loc.err(format!("Shape \"plymesh\": {}: {e}", full.display())))?;
+                    parts
+                        .triangles
+                        .iter()
+                        .filter_map(|t| {
+                            let [a, b, c] =
+                                t.map(|i| parts.positions.get(i as usize).map(|p| m.transform_point3(p.as_dvec3())));
+                            Some(0.5 * (b? - a?).cross(c? - a?).length())
+                        })
+                        .collect()
+                } else {
+                    vec![1.0]
+                };
+                let emission = self.emission(state, &areas);
+                let identity = m == DMat4::IDENTITY;
+                self.shapes.push(ShapeDesc::Mesh {
+                    file: path,
+                    scale: ScaleDesc::default(),
+                    rotate: None,
+                    translate: [0.0; 3],
+                    transform: (!identity).then(|| matrix_rows(&m)),
+                    material,
+                    emission,
+                    interior,
+                });
             }
             other => {
                 let msg = format!("Shape \"{other}\" is not read here (left out)");
@@ -1076,18 +1250,18 @@ impl Converter {
         self.unused(&p)
     }
 
-    /// A triangle mesh of object-space `pts` and `indices` placed by the
-    /// state's transform, its winding set so that our front is pbrt's
-    /// emitting side.
+    /// A triangle mesh of object-space points, indices and normals placed
+    /// by the state's transform, its winding set so that our front is
+    /// pbrt's emitting side; `pieces`: the areas of the pieces pbrt
+    /// makes lights of, when they are not the triangles.
     #[allow(clippy::too_many_arguments)]
     fn triangles(
         &mut self,
         d: &Directive,
         ty: &str,
         state: &State,
-        pts: Vec<DVec3>,
-        indices: &[i64],
-        normals: Option<Vec<DVec3>>,
+        (pts, indices, normals): (Vec<DVec3>, &[i64], Option<Vec<DVec3>>),
+        pieces: Option<&[f64]>,
         material: String,
         interior: Option<String>,
     ) -> Result<()> {
@@ -1111,7 +1285,8 @@ impl Converter {
             }
             let [a, b, c] = tri.map(|i| pts[i as usize]);
             let w = (b - a).cross(c - a);
-            areas.push(0.5 * w.length());
+            let [wa, wb, wc] = [a, b, c].map(|p| state.ctm.transform_point3(p));
+            areas.push(0.5 * (wb - wa).cross(wc - wa).length());
             // pbrt's front: the winding's (in object space; a mirroring
             // transform is kept by the mesh placement), or the normals'
             // side where the mesh has them; ReverseOrientation turns it.
@@ -1124,8 +1299,12 @@ impl Converter {
             }
             out.extend(if front { tri } else { [tri[0], tri[2], tri[1]] });
         }
-        let emission = self.emission(state, &areas);
-        let rows = DMat4::transpose(&state.ctm).to_cols_array_2d().map(|r| r.map(|x| x as f32));
+        if areas.iter().all(|&a| a == 0.0) {
+            self.approximate("degenerate", &d.loc, format!("Shape {ty:?}: no triangle of non-zero area (left out)"));
+            return Ok(());
+        }
+        let emission = self.emission(state, pieces.unwrap_or(&areas));
+        let rows = matrix_rows(&state.ctm);
         let identity = state.ctm == DMat4::IDENTITY;
         let mut normals = normals.map(|n| n.into_iter().map(v3).collect::<Vec<_>>());
         if state.reverse
@@ -1156,11 +1335,14 @@ impl Converter {
             spp: 16,
             max_depth: MaxDepthDesc::Events(5),
             background: v3(self.background),
-            medium: (!o.camera_medium.is_empty()).then(|| sanitize(&o.camera_medium)),
+            medium: (!o.camera_medium.is_empty()).then(|| o.camera_medium.clone()),
             pixel_filter: "gaussian".into(),
             pixel_filter_radius: Some(1.5),
             ..RenderDesc::default()
         };
+        if let Some(seed) = self.seed {
+            render.seed = seed;
+        }
         let mut sppm = SppmDesc::default();
         let mut output = None;
         if let Some(d) = &o.film {
@@ -1209,9 +1391,9 @@ impl Converter {
             let p = Params::new(format!("Sampler \"{ty}\""), d.loc.clone(), &d.params, &defaults);
             render.spp = match ty.as_str() {
                 "stratified" => {
-                    let (x, y) = (p.int("xsamples", 4)?, p.int("ysamples", 4)?);
+                    let (x, y) = (self.count(&p, "xsamples", 4)?, self.count(&p, "ysamples", 4)?);
                     p.bool("jitter", true)?;
-                    u32::try_from(x * y).map_err(|_| d.loc.err("Sampler \"stratified\": bad sample counts"))?
+                    x.checked_mul(y).ok_or_else(|| d.loc.err("Sampler \"stratified\": too many samples"))?
                 }
                 _ => self.count(&p, "pixelsamples", 16)?,
             };
@@ -1231,7 +1413,11 @@ impl Converter {
             let ty = str_arg(d, 0).to_string();
             let defaults = self.defaults("integrator");
             let p = Params::new(format!("Integrator \"{ty}\""), d.loc.clone(), &d.params, &defaults);
-            render.max_depth = MaxDepthDesc::Events(p.int("maxdepth", 5)?);
+            let depth = p.int("maxdepth", 5)?;
+            if !(0..=1000).contains(&depth) {
+                return Err(d.loc.err(format!("Integrator {ty:?}: maxdepth {depth} (0 to 1000 here)")));
+            }
+            render.max_depth = MaxDepthDesc::Events(depth);
             render.integrator = match ty.as_str() {
                 "volpath" | "path" | "simplepath" | "simplevolpath" => "path".into(),
                 "bdpt" => "bdpt".into(),
@@ -1271,6 +1457,9 @@ impl Converter {
                 let y = p.float("yradius", default)?;
                 if (x - y).abs() > 1e-9 {
                     return Err(p.loc.err(format!("{}: xradius and yradius differ (one radius here)", p.what)));
+                }
+                if !(x > 0.0 && x <= 16.0) {
+                    return Err(p.loc.err(format!("{}: radius {x} (0 to 16 pixels here)", p.what)));
                 }
                 Ok(x)
             };
@@ -1331,7 +1520,20 @@ impl Converter {
 
     fn camera(&mut self, o: &Options, render: &RenderDesc) -> Result<CameraDesc> {
         // Camera space: +x image right, +y up, +z forward (left-handed).
+        let linear = glam::DMat3::from_mat4(o.camera_ctm);
+        if linear.determinant() == 0.0 {
+            let loc = o.camera.as_ref().map(|d| d.loc.clone());
+            if let Some(loc) = loc {
+                return Err(loc.err("Camera: its transform is singular"));
+            }
+        }
         let world = o.camera_ctm.inverse();
+        if let Some(d) = &o.camera
+            && transform::uniform_scale(&world).is_none_or(|s| (s - 1.0).abs() > 1e-4)
+        {
+            let msg = "Camera: its transform scales or shears the view (taken without it)".to_string();
+            self.unsupported(&d.loc, "camera scale", msg)?;
+        }
         let eye = world.transform_point3(DVec3::ZERO);
         let forward = world.transform_vector3(DVec3::Z).normalize_or_zero();
         let up = world.transform_vector3(DVec3::Y).normalize_or_zero();
@@ -1408,6 +1610,11 @@ impl Converter {
         self.unused(&p)?;
         Ok(camera)
     }
+}
+
+/// `m` row by row, as the scene format writes a matrix.
+fn matrix_rows(m: &DMat4) -> crate::scene::desc::Matrix {
+    m.transpose().to_cols_array_2d().map(|r| r.map(|x| x as f32))
 }
 
 /// A pbrt name as a TOML table key and material name: letters, digits,

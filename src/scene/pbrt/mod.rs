@@ -30,12 +30,7 @@ pub fn is_pbrt(path: &Path) -> bool {
 /// # Errors
 /// The file cannot be read, or its text cannot be converted (located).
 pub fn read(path: &Path, lenient: bool) -> Result<Converted> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Scene {
-        file: path.to_path_buf(),
-        at: None,
-        msg: format!("cannot read scene: {e}"),
-    })?;
-    convert_text(path, &text, lenient)
+    convert_text(path, &super::build::read_scene(path)?, lenient)
 }
 
 /// [`read`] of the text `text` of the file at `path` (the files it

@@ -39,10 +39,20 @@ impl<'a> Params<'a> {
         Params { what, loc, list, used, own: own.len() }
     }
 
+    /// The parameter `name`, marked read: its last occurrence among the
+    /// directive's own (pbrt's rule), else its default; every occurrence
+    /// counts as read.
     fn find(&self, name: &str) -> Option<&'a Param> {
-        let i = self.list.iter().position(|p| p.name == name)?;
-        self.used[i].set(true);
-        Some(self.list[i])
+        let mut found = None;
+        for (i, p) in self.list.iter().enumerate() {
+            if p.name == name {
+                self.used[i].set(true);
+                if found.is_none() || i < self.own {
+                    found = Some(*p);
+                }
+            }
+        }
+        found
     }
 
     fn wrong(&self, p: &Param, expected: &str) -> crate::error::Error {
@@ -67,7 +77,13 @@ impl<'a> Params<'a> {
     /// # Errors
     /// Another type, or not one number.
     pub fn float(&self, name: &str, default: f64) -> Result<f64> {
-        Ok(self.floats(name)?.map_or(default, |v| v[0]))
+        match self.floats(name)? {
+            None => Ok(default),
+            Some([x]) => Ok(*x),
+            Some(v) => {
+                Err(self.loc.err(format!("{}: parameter \"{name}\" needs one value, not {}", self.what, v.len())))
+            }
+        }
     }
 
     /// A "float" list (at least one).
@@ -91,7 +107,13 @@ impl<'a> Params<'a> {
     /// # Errors
     /// Another type, or not a whole number.
     pub fn int(&self, name: &str, default: i64) -> Result<i64> {
-        Ok(self.ints(name)?.map_or(default, |v| v[0]))
+        match self.ints(name)?.as_deref() {
+            None => Ok(default),
+            Some([x]) => Ok(*x),
+            Some(v) => {
+                Err(self.loc.err(format!("{}: parameter \"{name}\" needs one value, not {}", self.what, v.len())))
+            }
+        }
     }
 
     /// An "integer" list.
@@ -119,7 +141,7 @@ impl<'a> Params<'a> {
             .map(Some)
     }
 
-    /// A "string" (or "texture": a texture's name), or `default`.
+    /// A "string", or `default`.
     ///
     /// # Errors
     /// Another type.

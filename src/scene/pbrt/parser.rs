@@ -1,9 +1,9 @@
 //! pbrt-v4's scene text into a flat list of directives: the tokenizer
 //! (comments, quoted strings with escapes, brackets, bare words), each
 //! directive's positional arguments and its typed parameter list, and
-//! `Include` / `Import` read in place (relative to the including file,
-//! or failing that to the top-level file's folder, as pbrt resolves
-//! every name).
+//! `Include` / `Import` read in place (a name relative to the top-level
+//! file's folder, as pbrt resolves every name, or failing that to the
+//! including file's; an `Import`'s graphics state kept to itself).
 //! Every directive and parameter keeps the file, line and column it came
 //! from, so the converter's errors can point at them.
 
@@ -21,11 +21,18 @@ pub struct Loc {
 }
 
 impl Loc {
-    /// An error here.
+    /// An error here (on one line: control characters a quoted name
+    /// may hold are written as escapes).
     #[must_use]
     pub fn err(&self, msg: impl Into<String>) -> Error {
-        Error::Scene { file: self.file.to_path_buf(), at: Some(self.at), msg: msg.into() }
+        Error::Scene { file: self.file.to_path_buf(), at: Some(self.at), msg: one_line(&msg.into()) }
     }
+}
+
+/// `text` with its control characters written as escapes.
+#[must_use]
+pub fn one_line(text: &str) -> String {
+    text.chars().map(|c| if c.is_control() { c.escape_default().to_string() } else { c.to_string() }).collect()
 }
 
 /// A parameter's values, as written.
@@ -89,22 +96,24 @@ pub fn parse_file(path: &Path, text: &str) -> Result<Vec<Directive>> {
     Ok(out)
 }
 
-/// Where a file named `rel` in a file of folder `here` is: beside that
-/// file if it is there, else in the top-level file's folder `root`
-/// (pbrt's own rule, which some scenes rely on), else beside it.
+/// Where a file named `rel` in a file of folder `here` is: in the
+/// top-level file's folder `root` if it is there (pbrt's own rule for
+/// every name), else beside the file that names it, else (missing) in
+/// `root`.
 #[must_use]
 pub fn resolve(rel: &str, here: &Path, root: &Path) -> PathBuf {
-    let near = here.join(rel);
-    if near.exists() {
-        return near;
-    }
     let far = root.join(rel);
-    if far.exists() { far } else { near }
+    if far.exists() {
+        return far;
+    }
+    let near = here.join(rel);
+    if near.exists() { near } else { far }
 }
 
 fn parse_into(path: &Path, text: &str, root: &Path, depth: usize, out: &mut Vec<Directive>) -> Result<()> {
     let file = Arc::new(path.to_path_buf());
-    let mut lex = Lexer { text, pos: 0, file: file.clone() };
+    let line_starts = std::iter::once(0).chain(text.match_indices('\n').map(|(i, _)| i + 1)).collect();
+    let mut lex = Lexer { text, pos: 0, file: file.clone(), line_starts };
     while let Some(tok) = lex.next()? {
         let loc = lex.loc(tok.start);
         let Tok::Word(name) = tok.kind else {
@@ -156,7 +165,30 @@ fn parse_into(path: &Path, text: &str, root: &Path, depth: usize, out: &mut Vec<
                     _ => lex.pos = save,
                 }
             }
-            Shape::Params => d.params = lex.params()?,
+            Shape::NameThenValue => {
+                d.args.push(Arg::Str(lex.string(name)?));
+                let t = lex.expect_next(name)?;
+                match t.kind {
+                    Tok::Str(s) => d.args.push(Arg::Str(s)),
+                    Tok::Word(w) => d.args.push(Arg::Str(w.to_string())),
+                    other => {
+                        return Err(lex
+                            .loc(t.start)
+                            .err(format!("{name}: expected a value, found {}", other.describe())));
+                    }
+                }
+            }
+            Shape::Word => {
+                let t = lex.expect_next(name)?;
+                match t.kind {
+                    Tok::Word(w) => d.args.push(Arg::Str(w.to_string())),
+                    other => {
+                        return Err(lex
+                            .loc(t.start)
+                            .err(format!("{name}: expected a word, found {}", other.describe())));
+                    }
+                }
+            }
         }
         if name == "Include" || name == "Import" {
             let Some(Arg::Str(rel)) = d.args.first() else { unreachable!("Include has one string") };
@@ -168,7 +200,16 @@ fn parse_into(path: &Path, text: &str, root: &Path, depth: usize, out: &mut Vec<
             let target = resolve(rel, path.parent().unwrap_or(Path::new(".")), root);
             let inner = std::fs::read_to_string(&target)
                 .map_err(|e| loc.err(format!("{name} \"{rel}\": cannot read {} ({e})", target.display())))?;
+            // An Import's graphics state stays inside it.
+            let wrap =
+                |name: &str| Directive { name: name.into(), args: Vec::new(), params: Vec::new(), loc: loc.clone() };
+            if name == "Import" {
+                out.push(wrap("AttributeBegin"));
+            }
             parse_into(&target, &inner, root, depth + 1, out)?;
+            if name == "Import" {
+                out.push(wrap("AttributeEnd"));
+            }
             continue;
         }
         out.push(d);
@@ -191,8 +232,10 @@ enum Shape {
     StringsThenParams(usize),
     /// One quoted string, or two.
     OneOrTwoStrings,
-    /// A parameter list alone (`Option`).
-    Params,
+    /// A quoted name, then its value as one token (`Option`).
+    NameThenValue,
+    /// One bare word (`ActiveTransform StartTime`).
+    Word,
 }
 
 fn directive_shape(name: &str) -> Option<Shape> {
@@ -205,14 +248,15 @@ fn directive_shape(name: &str) -> Option<Shape> {
         "TransformTimes" => Shape::Numbers(2),
         "Transform" | "ConcatTransform" => Shape::Bracketed16,
         "CoordinateSystem" | "CoordSysTransform" | "NamedMaterial" | "ObjectBegin" | "ObjectInstance" | "Include"
-        | "Import" | "ColorSpace" | "ActiveTransform" => Shape::Strings(1),
+        | "Import" | "ColorSpace" => Shape::Strings(1),
+        "ActiveTransform" => Shape::Word,
         "Camera" | "Film" | "Sampler" | "Integrator" | "PixelFilter" | "Accelerator" | "Shape" | "Material"
         | "MakeNamedMaterial" | "LightSource" | "AreaLightSource" | "MakeNamedMedium" | "Attribute" => {
             Shape::StringsThenParams(1)
         }
         "Texture" => Shape::StringsThenParams(3),
         "MediumInterface" => Shape::OneOrTwoStrings,
-        "Option" => Shape::Params,
+        "Option" => Shape::NameThenValue,
         _ => return None,
     })
 }
@@ -251,11 +295,18 @@ struct Lexer<'a> {
     text: &'a str,
     pos: usize,
     file: Arc<PathBuf>,
+    /// Byte offsets where lines start (a location is a binary search, so
+    /// locating every directive and parameter of a large file stays cheap).
+    line_starts: Vec<usize>,
 }
 
 impl<'a> Lexer<'a> {
     fn loc(&self, offset: usize) -> Loc {
-        Loc { file: self.file.clone(), at: Location::from_offset(self.text, offset) }
+        let offset = self.text.floor_char_boundary(offset.min(self.text.len()));
+        let line = self.line_starts.partition_point(|&s| s <= offset).max(1);
+        let start = self.line_starts[line - 1];
+        let col = self.text[start..offset].chars().count() + 1;
+        Loc { file: self.file.clone(), at: Location { line, col } }
     }
 
     fn next(&mut self) -> Result<Option<Token<'a>>> {

@@ -88,7 +88,9 @@ fn planck(l: f64, t: f64) -> f64 {
 #[must_use]
 pub fn blackbody_rgb(t: f64) -> DVec3 {
     let xyz = integrate(|l| planck(l, t));
-    xyz_to_srgb(xyz / xyz.y)
+    // Below about 1900 K the colour lies outside sRGB: its negative blue
+    // is clipped.
+    xyz_to_srgb(xyz / xyz.y).max(DVec3::ZERO)
 }
 
 /// Linear sRGB of a sampled spectrum (linear between samples, zero
@@ -108,7 +110,7 @@ pub fn samples_rgb(samples: &[(f64, f64)], kind: Kind) -> DVec3 {
         // From the equal-energy white (1, 1, 1) to D65's.
         xyz *= DVec3::new(0.950_47, 1.0, 1.088_83);
     }
-    xyz_to_srgb(xyz)
+    xyz_to_srgb(xyz).max(DVec3::ZERO)
 }
 
 /// The index of refraction at 550 nm of a glass pbrt names (its F5,

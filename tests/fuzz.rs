@@ -9,7 +9,7 @@
 //! through the pbrt reader the same way, strictly and leniently. The
 //! mutator is seeded: a failure reproduces.
 //!
-//! The case counts are sized to run in about 20 s on a 2-core machine.
+//! The case counts are sized to run in about 80 s on a 2-core machine.
 
 mod common;
 use photon_render::error::Error;

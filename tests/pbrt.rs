@@ -40,11 +40,12 @@ fn close(a: f32, b: f64, what: &str) {
 
 /// At 64 x 64 and 16 spp with the path tracer: against the TOML scene of
 /// the same seed the pbrt file's image differs only where triangles and
-/// quads meet the same rays a little differently (mean block error under
-/// 0.1 %, no signed bias beyond 0.05 %); against another seed, by no
-/// more than the TOML scene differs from itself across seeds, within
-/// 1.5 times (the mean of 64 blocks' errors varies by about 13 % between
-/// pairs of renders, so 1.5 is some four standard deviations).
+/// quads meet the same rays a hair differently (measured 1e-7; allowed
+/// 1e-5 mean block error and signed error); against another seed, by no
+/// more than one independent pair of TOML renders (seeds 3 and 4)
+/// differ, within 1.5 times (the mean of 64 blocks' errors varies by
+/// about 13 % between pairs of renders, so 1.5 is some four standard
+/// deviations of their ratio).
 #[test]
 fn the_pbrt_cornell_box_renders_like_the_toml_one() {
     let o = |seed| Overrides {
@@ -58,14 +59,15 @@ fn the_pbrt_cornell_box_renders_like_the_toml_one() {
     let pbrt_scene = |seed| build::load(&common::root().join("scenes/pbrt/cornell-box.pbrt"), &o(seed)).unwrap();
     let toml_scene = |seed| build::load(&common::shipped("cornell-box.toml"), &o(seed)).unwrap();
     let (p1, t1, t2) = (render(&pbrt_scene(1), 2), render(&toml_scene(1), 2), render(&toml_scene(2), 2));
+    let (t3, t4) = (render(&toml_scene(3), 2), render(&toml_scene(4), 2));
     let same = compare(&p1, &t1, None, LIGHT_THRESHOLD).unwrap();
     let across = compare(&p1, &t2, None, LIGHT_THRESHOLD).unwrap().mean_block_error;
-    let noise = compare(&t1, &t2, None, LIGHT_THRESHOLD).unwrap().mean_block_error;
+    let noise = compare(&t3, &t4, None, LIGHT_THRESHOLD).unwrap().mean_block_error;
     eprintln!(
         "pbrt vs toml cornell box: same seed {} (signed {}), other seed {across}, toml against itself {noise}",
         same.mean_block_error, same.signed_mean_error
     );
-    assert!(same.mean_block_error < 1e-3 && same.signed_mean_error.abs() < 5e-4, "{same:?}");
+    assert!(same.mean_block_error < 1e-5 && same.signed_mean_error.abs() < 1e-5, "{same:?}");
     assert!(across < 1.5 * noise, "{across} vs the toml scene's own {noise}");
 }
 
@@ -435,4 +437,26 @@ fn pbrt_edge_cases() {
     assert!(c.changes.iter().any(|l| l.contains("disablepixeljitter")), "{:?}", c.changes);
     // The EndTime translate moved nothing.
     assert_eq!(d.camera.position, [0.0, 0.0, 0.0]);
+}
+
+/// `ActiveTransform EndTime` lasts to its AttributeEnd and is reset at
+/// WorldBegin, as pbrt keeps it in the graphics state; a tiny (but
+/// invertible) scale is not taken for a singular one.
+#[test]
+fn motion_flags_end_with_their_attribute_and_tiny_scales_load() {
+    // Strict reading refuses ActiveTransform (motion is not rendered).
+    let strict = try_desc("AttributeBegin ActiveTransform EndTime AttributeEnd\nWorldBegin\n", false);
+    assert!(strict.unwrap_err().contains("motion blur"));
+    let lenient = try_desc(
+        "AttributeBegin ActiveTransform EndTime AttributeEnd\nWorldBegin\nTranslate 5 0 0\nLightSource \"point\"\n",
+        true,
+    )
+    .unwrap();
+    let LightDesc::Point { position, .. } = &lenient.lights[0] else { panic!() };
+    assert_eq!(*position, [5.0, 0.0, 0.0]);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tiny.pbrt");
+    let text = "WorldBegin\nLightSource \"point\" \"point3 from\" [0 0 1]\nScale 1e-4 1e-4 1e-4\n\
+                Shape \"trianglemesh\" \"point3 P\" [0 0 0  1 0 0  0 1 0] \"integer indices\" [0 1 2]\n";
+    build::parse_pbrt(&path, text, &Overrides::default()).unwrap();
 }

@@ -390,3 +390,46 @@ intensity = [5, 5, 5]
         assert!(step > 0.0 && (la - lb).abs() < 0.05 * step, "{la} vs {lb} (flat step {step})");
     }
 }
+
+/// Two mesh triangles of very different sizes sharing an edge: the
+/// mesh is cut evenly, so their lattice points meet along it and the
+/// Gouraud display is continuous across it (a jump there would be the
+/// flat faces' own step).
+#[test]
+fn unequal_mesh_triangles_shade_continuously_across_their_edge() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("two.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 3 3 0\nf 1 2 3\nf 2 4 3\n").unwrap();
+    let text = r#"
+[render]
+integrator = "radiosity"
+[camera]
+position = [1, 1, 5]
+look_at = [1, 1, 0]
+[radiosity]
+patch_size = 0.3
+[materials.m]
+type = "diffuse"
+albedo = [0.5, 0.5, 0.5]
+[[shapes]]
+type = "mesh"
+file = "two.obj"
+material = "m"
+[[lights]]
+type = "point"
+position = [0.2, 0.3, 0.4]
+intensity = [1, 1, 1]
+"#;
+    let loaded = parse(&dir.path().join("two.toml"), text, &Overrides::default()).unwrap();
+    let scene = &loaded.scene;
+    let solved = Solution::solve(scene, &loaded.settings.radiosity, &|_| {}).unwrap();
+    for t in [0.3f32, 0.5, 0.8] {
+        let p = Vec3::new(1.0 - t, t, 0.0);
+        let across = Vec3::new(1.0, 1.0, 0.0).normalize() * 1e-4;
+        let (fa, aa) = hit_face(scene, &solved, p + across + Vec3::Z, -Vec3::Z);
+        let (fb, ab) = hit_face(scene, &solved, p - across + Vec3::Z, -Vec3::Z);
+        let (la, lb) = (solved.radiance(fa, aa).x, solved.radiance(fb, ab).x);
+        let step = (solved.b[fa].x - solved.b[fb].x).abs() / std::f32::consts::PI;
+        eprintln!("edge at {t}: radiance {la} and {lb}, flat step {step}");
+        assert!((la - lb).abs() < 0.05 * step.max(1e-6) + 1e-6, "{la} vs {lb} (flat step {step})");
+    }
+}

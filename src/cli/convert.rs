@@ -24,15 +24,17 @@ pub fn convert(cli: &ConvertCli) -> Result<()> {
     }
     // Built first: what would not render is refused before anything is written.
     let overrides = Overrides { lenient: cli.lenient, ..Overrides::default() };
-    scene::build::load_pbrt(&cli.scene, &overrides)?;
+    let loaded = scene::build::load_pbrt(&cli.scene, &overrides)?;
     let mut converted = pbrt::read(&cli.scene, cli.lenient)?;
     let from = cli.scene.parent().unwrap_or(Path::new(""));
     let to = cli.output.parent().unwrap_or(Path::new(""));
     pbrt::rebase(&mut converted.desc, from, to);
     let text = pbrt::to_toml(&converted, &cli.scene)?;
     write_atomically(&cli.output, text.as_bytes())?;
-    for c in &converted.changes {
-        eprintln!("photon-render: warning: {c}");
+    // The conversion's changes and what building found (meshes' normals
+    // repaired, polygons fanned).
+    for w in &loaded.scene.warnings {
+        eprintln!("photon-render: warning: {w}");
     }
     if !cli.quiet {
         eprintln!("photon-render: note: wrote {}", cli.output.display());

@@ -11,24 +11,16 @@
 use super::patches::{Extent, Patches, bilinear};
 use super::refine::Refinement;
 use crate::color::Rgb;
-use crate::math::Vec2;
+use crate::math::{Vec2, Vec3};
 use crate::photon::map::build_tree;
 use kiddo::SquaredEuclidean;
-
-/// A grid shape's values on the finer grid of its refined faces.
-#[derive(Debug, Clone)]
-struct FineGrid {
-    /// Cells per face along each side.
-    m: u32,
-    /// Both sides' cells, front first, row by row.
-    values: Vec<Rgb>,
-}
 
 /// The interpolation data of a solution.
 #[derive(Debug, Clone)]
 pub struct Display {
-    /// Per shape, the fine grid of a grid shape with refined faces.
-    fine: Vec<Option<FineGrid>>,
+    /// Per shape, whether it has refined faces (and so is shown on the
+    /// finer grid).
+    fine: Vec<bool>,
     /// Per face, its corners' radiosity (mesh faces only; empty without
     /// meshes).
     corners: Vec<[Rgb; 3]>,
@@ -41,56 +33,42 @@ impl Display {
     #[must_use]
     pub fn new(patches: &Patches, b: &[Rgb], refinement: &Refinement) -> Self {
         let mut refined = vec![false; b.len()];
+        let shapes = patches.faces.iter().map(|f| f.shape as usize + 1).max().unwrap_or(0);
+        let mut fine = vec![false; shapes];
         for &f in &refinement.faces {
             refined[f as usize] = true;
-        }
-        let shapes = patches.faces.iter().map(|f| f.shape as usize + 1).max().unwrap_or(0);
-        let mut fine: Vec<Option<FineGrid>> = vec![None; shapes];
-        let m = refinement.m;
-        for &f in &refinement.faces {
-            let f = f as usize;
-            let shape = patches.faces[f].shape as usize;
-            if fine[shape].is_some() {
-                continue;
-            }
-            let Some(c) = patches.cell(f) else { continue };
-            let (fu, fv) = (c.nu * m, c.nv * m);
-            let mut values = Vec::with_capacity(2 * (fu * fv) as usize);
-            for side in [c.first, c.first + c.nu * c.nv] {
-                for jj in 0..fv {
-                    for ii in 0..fu {
-                        let face = (side + (jj / m) * c.nu + ii / m) as usize;
-                        values.push(match refinement.of(face) {
-                            Some(elements) => elements[((ii % m) + m * (jj % m)) as usize],
-                            None => {
-                                let st = Vec2::new((ii as f32 + 0.5) / fu as f32, (jj as f32 + 0.5) / fv as f32);
-                                patches.interpolate(b, face, st)
-                            }
-                        });
-                    }
-                }
-            }
-            fine[shape] = Some(FineGrid { m, values });
+            fine[patches.faces[f as usize].shape as usize] = true;
         }
         Display { fine, corners: mesh_corners(patches, b), refined }
     }
 
     /// Radiosity at `at` of face `face` (grid parameters on a grid,
-    /// barycentrics on a mesh face).
+    /// barycentrics on a mesh face). On a shape with refined faces, the
+    /// cells of the finer grid are made as they are read (an element's
+    /// radiosity, or the coarse interpolation at the cell's centre), so
+    /// memory stays that of the elements.
     #[must_use]
-    pub fn radiosity(&self, patches: &Patches, b: &[Rgb], face: usize, at: Vec2) -> Rgb {
+    pub fn radiosity(&self, patches: &Patches, b: &[Rgb], refinement: &Refinement, face: usize, at: Vec2) -> Rgb {
         let Some(c) = patches.cell(face) else {
             let Some(k) = self.corners.get(face) else { return b[face] };
             return k[0] * (1.0 - at.x - at.y) + k[1] * at.x + k[2] * at.y;
         };
-        match &self.fine[patches.faces[face].shape as usize] {
-            Some(g) => {
-                let (fu, fv) = (c.nu * g.m, c.nv * g.m);
-                let side = if c.back { (fu * fv) as usize } else { 0 };
-                bilinear(fu, fv, c.wrap, at, |i, j| g.values[side + (j * fu + i) as usize])
-            }
-            None => patches.interpolate(b, face, at),
+        if !self.fine[patches.faces[face].shape as usize] {
+            return patches.interpolate(b, face, at);
         }
+        let m = refinement.m;
+        let (fu, fv) = (c.nu * m, c.nv * m);
+        let side = if c.back { c.first + c.nu * c.nv } else { c.first };
+        bilinear(fu, fv, c.wrap, at, |ii, jj| {
+            let face = (side + (jj / m) * c.nu + ii / m) as usize;
+            match refinement.of(face) {
+                Some(elements) => elements[((ii % m) + m * (jj % m)) as usize],
+                None => {
+                    let st = Vec2::new((ii as f32 + 0.5) / fu as f32, (jj as f32 + 0.5) / fv as f32);
+                    patches.interpolate(b, face, st)
+                }
+            }
+        })
     }
 
     /// Whether `at` on face `face` lies within 4 % of the width of its
@@ -123,8 +101,8 @@ fn mesh_corners(patches: &Patches, b: &[Rgb]) -> Vec<[Rgb; 3]> {
         let (f, c) = ((k / 3) as usize, (k % 3) as usize);
         let face = &patches.faces[f];
         // A thousandth of the face's width joins corners that rounding
-        // puts apart.
-        let r = 1e-3 * face.area.sqrt();
+        // puts apart (and far from the origin, rounding's own reach).
+        let r = (1e-3 * face.area.sqrt()).max(1e-6 * Vec3::from(p).abs().max_element());
         let (mut sum, mut weight) = (Rgb::ZERO, 0.0);
         tree.query(&p).within::<SquaredEuclidean<f32>>(r * r).unsorted().visit(|n| {
             let other = &patches.faces[(n.item / 3) as usize];

@@ -176,7 +176,7 @@ impl Solution {
     /// gives them): B / pi, interpolated as [`Display`] does.
     #[must_use]
     pub fn radiance(&self, face: usize, at: Vec2) -> Rgb {
-        self.display.radiosity(&self.patches, &self.b, face, at) / std::f32::consts::PI
+        self.display.radiosity(&self.patches, &self.b, &self.refinement, face, at) / std::f32::consts::PI
     }
 
     /// Whether `at` on face `face` lies on the edge of a face or element.

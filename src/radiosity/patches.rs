@@ -1,7 +1,8 @@
 //! Cutting a scene's diffuse surfaces into patches: quads into grids of
 //! parallelograms no wider than the patch size, spheres into zones of
 //! equal area (equal steps of cos theta about the world's z axis, equal
-//! steps of phi), mesh triangles each into n^2 similar triangles. Each
+//! steps of phi), mesh triangles each into n^2 similar triangles (one n
+//! per mesh, so that neighbours' lattice points meet). Each
 //! patch has two faces, one per side, each with its own radiosity: a wall
 //! lit on one side is dark on the other, and a sphere seen from inside
 //! has an inside. Mirrors, glass and null boundaries get no patches (the
@@ -220,14 +221,7 @@ impl Patches {
             let count: u64 = match geometry {
                 Geometry::Quad(q) => 2 * u64::from(cells(q.u.length(), size)) * u64::from(cells(q.v.length(), size)),
                 Geometry::Sphere(s) => 4 * u64::from(zones(s.radius, size)).pow(2),
-                Geometry::Mesh(mesh) => mesh
-                    .triangles
-                    .iter()
-                    .map(|tri| {
-                        let [a, b, c] = tri.map(|i| mesh.positions[i as usize]);
-                        2 * u64::from(cells((b - a).length().max((c - b).length()).max((a - c).length()), size)).pow(2)
-                    })
-                    .sum(),
+                Geometry::Mesh(mesh) => 2 * u64::from(mesh_cuts(mesh, size)).pow(2) * mesh.triangles.len() as u64,
             };
             check_size(scene, faces.len() as u64 + count)?;
             let first = faces.len() as u32;
@@ -289,10 +283,9 @@ impl Patches {
                 }
                 Geometry::Mesh(mesh) => {
                     let (mut ns, mut firsts) = (Vec::new(), Vec::new());
+                    let n = mesh_cuts(mesh, size);
                     for (t, tri) in mesh.triangles.iter().enumerate() {
                         let [a, b, c] = tri.map(|i| mesh.positions[i as usize]);
-                        let longest = (b - a).length().max((c - b).length()).max((a - c).length());
-                        let n = cells(longest, size);
                         let normal = (b - a).cross(c - a).normalize_or_zero();
                         firsts.push(0);
                         ns.push(n);
@@ -495,6 +488,22 @@ fn cells(length: f32, size: f32) -> u32 {
     ((length / size).ceil().min(1e9) as u32).max(1)
 }
 
+/// How many times every edge of a mesh's triangles is cut: enough for
+/// its longest edge. One count for the whole mesh, so that the lattice
+/// points of neighbouring triangles meet along their shared edges (no
+/// T-junctions, which would break the shading's continuity there).
+fn mesh_cuts(mesh: &crate::shape::Mesh, size: f32) -> u32 {
+    let longest = mesh
+        .triangles
+        .iter()
+        .map(|tri| {
+            let [a, b, c] = tri.map(|i| mesh.positions[i as usize]);
+            (b - a).length().max((c - b).length()).max((a - c).length())
+        })
+        .fold(0.0, f32::max);
+    cells(longest, size)
+}
+
 /// Zones in cos theta of a sphere of `radius` (twice as many in phi), for
 /// patches of about `size` squared, and at least 4 (32 zones): fewer,
 /// and the chord polygons the form factors see fall far short of the
@@ -508,10 +517,14 @@ fn zones(radius: f32, size: f32) -> u32 {
 /// emission (emitters emit from their front).
 fn back(f: &Face) -> Face {
     let mut corners = f.corners;
-    // A triangle's repeated last corner stays last (the form factor reads
-    // its first three).
-    let n = if matches!(f.extent, Extent::Triangle(_)) { 3 } else { 4 };
-    corners[..n].reverse();
+    // A triangle's three corners turn and its fourth repeats the last
+    // again (the form factor reads the first three).
+    if matches!(f.extent, Extent::Triangle(_)) {
+        corners[..3].reverse();
+        corners[3] = corners[2];
+    } else {
+        corners.reverse();
+    }
     Face { normal: -f.normal, emission: Rgb::ZERO, corners, ..*f }
 }
 

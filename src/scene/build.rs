@@ -676,7 +676,9 @@ fn general(ctx: &Ctx, at: &[Key], transform: Option<&Matrix>, placed: Mat4, line
     }
     let m = Mat4::from_cols_array_2d(rows).transpose();
     let l = Mat3::from_mat4(m);
-    if l.determinant().abs() < 1e-12 {
+    // Singular relative to the columns' own lengths (a tiny but even
+    // scale is fine).
+    if l.determinant().abs() <= 1e-6 * l.x_axis.length() * l.y_axis.length() * l.z_axis.length() {
         return Err(ctx.err(at, "the matrix is singular (it flattens the shape)"));
     }
     Ok((m * placed, l * linear))

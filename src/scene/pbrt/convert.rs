@@ -57,6 +57,9 @@ struct State {
     outside: String,
     /// `Attribute` defaults, by kind ("shape", "light", ...).
     defaults: BTreeMap<String, Vec<Param>>,
+    /// While `ActiveTransform EndTime` holds, transforms change nothing
+    /// (the start transform is the one rendered).
+    end_time_only: bool,
 }
 
 /// A shape inside `ObjectBegin`, kept to be placed by each instance.
@@ -106,9 +109,6 @@ struct Converter {
     defining: Option<(String, Vec<Stored>)>,
     /// pbrt's medium names to ours (`None`: left out, as vacuum).
     medium_names: HashMap<String, Option<String>>,
-    /// While `ActiveTransform EndTime` holds, transforms change nothing
-    /// (the start transform is the one rendered).
-    end_time_only: bool,
     /// `Option "seed"`.
     seed: Option<u64>,
 }
@@ -138,6 +138,7 @@ pub fn convert(directives: &[Directive], root: &Path, lenient: bool) -> Result<C
         inside: String::new(),
         outside: String::new(),
         defaults: BTreeMap::new(),
+        end_time_only: false,
     };
     let mut c = Converter {
         root: root.to_path_buf(),
@@ -160,7 +161,6 @@ pub fn convert(directives: &[Directive], root: &Path, lenient: bool) -> Result<C
         objects: HashMap::new(),
         defining: None,
         medium_names: HashMap::new(),
-        end_time_only: false,
         seed: None,
     };
     c.materials.insert(DEFAULT_MATERIAL.into(), MaterialDesc::Diffuse { albedo: [0.5; 3] });
@@ -283,14 +283,14 @@ impl Converter {
     }
 
     fn concat(&mut self, m: DMat4) {
-        if !self.end_time_only {
+        if !self.state.end_time_only {
             self.state.ctm *= m;
         }
     }
 
     fn directive(&mut self, d: &Directive) -> Result<()> {
         match d.name.as_str() {
-            "Identity" if !self.end_time_only => self.state.ctm = DMat4::IDENTITY,
+            "Identity" if !self.state.end_time_only => self.state.ctm = DMat4::IDENTITY,
             "Identity" => {}
             "Translate" => self.concat(transform::translate(DVec3::from(numbers::<3>(d)))),
             "Scale" => self.concat(transform::scale(DVec3::from(numbers::<3>(d)))),
@@ -316,7 +316,7 @@ impl Converter {
                     return Err(d.loc.err(format!("{}: the matrix is singular", d.name)));
                 }
                 if d.name == "Transform" {
-                    if !self.end_time_only {
+                    if !self.state.end_time_only {
                         self.state.ctm = m;
                     }
                 } else {
@@ -339,7 +339,7 @@ impl Converter {
                 if d.name == "ActiveTransform" && !["StartTime", "EndTime", "All"].contains(&word) {
                     return Err(d.loc.err(format!("ActiveTransform {word}: StartTime, EndTime or All")));
                 }
-                self.end_time_only = word == "EndTime";
+                self.state.end_time_only = word == "EndTime";
                 let msg = format!("{}: motion blur is not rendered (the start transform is used)", d.name);
                 self.unsupported(&d.loc, "motion", msg)?;
             }
@@ -419,6 +419,7 @@ impl Converter {
                 self.options_only(d)?;
                 self.in_world = true;
                 self.state.ctm = DMat4::IDENTITY;
+                self.state.end_time_only = false;
                 self.named_cs.insert("world".into(), DMat4::IDENTITY);
             }
             "WorldEnd" => {}

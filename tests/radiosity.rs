@@ -282,6 +282,37 @@ fn hit_face(scene: &Scene, solved: &Solution, from: Vec3, dir: Vec3) -> (usize, 
     solved.patches.face_at(scene, &hit).expect("a face")
 }
 
+/// A radiosity scene of the OBJ text `obj` (material albedo 0.5, patches
+/// of 0.3) under a point light at `light`, seen from `eye` (the solve
+/// does not depend on it), solved.
+fn solved_mesh(obj: &str, eye: [f32; 3], light: [f32; 3]) -> (photon_render::scene::Loaded, Solution) {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("m.obj"), obj).unwrap();
+    let text = format!(
+        "[render]\nintegrator = \"radiosity\"\n[camera]\nposition = {eye:?}\nlook_at = [0, 0, 0]\n\
+         [radiosity]\npatch_size = 0.3\n[materials.m]\ntype = \"diffuse\"\nalbedo = [0.5, 0.5, 0.5]\n\
+         [[shapes]]\ntype = \"mesh\"\nfile = \"m.obj\"\nmaterial = \"m\"\n\
+         [[lights]]\ntype = \"point\"\nposition = {light:?}\nintensity = [1, 1, 1]\n",
+    );
+    let loaded = parse(&dir.path().join("m.toml"), &text, &Overrides::default()).unwrap();
+    let solved = Solution::solve(&loaded.scene, &loaded.settings.radiosity, &|_| {}).unwrap();
+    (loaded, solved)
+}
+
+/// Radiance a hair either side of `p` (on the plane z = 0, seen from
+/// above) across the direction `across` is closer than the flat faces'
+/// own step there; the two faces found.
+fn assert_continuous_across(scene: &Scene, solved: &Solution, p: Vec3, across: Vec3) -> (usize, usize) {
+    let across = across.normalize() * 1e-4;
+    let (fa, aa) = hit_face(scene, solved, p + across + Vec3::Z, -Vec3::Z);
+    let (fb, ab) = hit_face(scene, solved, p - across + Vec3::Z, -Vec3::Z);
+    let (la, lb) = (solved.radiance(fa, aa).x, solved.radiance(fb, ab).x);
+    let step = (solved.b[fa].x - solved.b[fb].x).abs() / std::f32::consts::PI;
+    eprintln!("at {p}: faces {fa} and {fb}, radiance {la} and {lb}, flat step {step}");
+    assert!((la - lb).abs() < 0.05 * step.max(1e-6) + 1e-6, "{la} vs {lb} across faces {fa}, {fb} (flat step {step})");
+    (fa, fb)
+}
+
 /// A mesh floor (two triangles, each cut into sub-triangles) under a
 /// point light: every camera hit finds the sub-triangle that holds it
 /// (its barycentrics rebuild the point), and the Gouraud display is
@@ -291,32 +322,9 @@ fn hit_face(scene: &Scene, solved: &Solution, from: Vec3, dir: Vec3) -> (usize, 
 /// than the flat faces' own step there.
 #[test]
 fn mesh_faces_are_found_and_shaded_smoothly() {
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("floor.obj"), "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3\nf 1 3 4\n").unwrap();
-    let text = r#"
-[render]
-integrator = "radiosity"
-[camera]
-position = [0, -3, 2]
-look_at = [0, 0, 0]
-[radiosity]
-patch_size = 0.3
-[materials.m]
-type = "diffuse"
-albedo = [0.5, 0.5, 0.5]
-[[shapes]]
-type = "mesh"
-file = "floor.obj"
-material = "m"
-[[lights]]
-type = "point"
-position = [0.3, -0.2, 0.5]
-intensity = [1, 1, 1]
-"#;
-    let path = dir.path().join("floor.toml");
-    let loaded = parse(&path, text, &Overrides::default()).unwrap();
+    let floor = "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3\nf 1 3 4\n";
+    let (loaded, solved) = solved_mesh(floor, [0.0, -3.0, 2.0], [0.3, -0.2, 0.5]);
     let scene = &loaded.scene;
-    let solved = Solution::solve(scene, &loaded.settings.radiosity, &|_| {}).unwrap();
     let mut rng = photon_render::sampling::Rng::new(1, photon_render::sampling::Pass::Test, 0, 0);
     for _ in 0..500 {
         let p = Vec3::new(rng.f32() * 1.98 - 0.99, rng.f32() * 1.98 - 0.99, 0.0);
@@ -329,17 +337,8 @@ intensity = [1, 1, 1]
     }
     // Across the diagonal x = y, and across a sub-triangle edge.
     for (p, across) in [(Vec3::new(0.2, 0.2, 0.0), Vec3::new(1.0, -1.0, 0.0)), (Vec3::new(0.5, -0.4, 0.0), Vec3::Y)] {
-        let across = across.normalize() * 1e-4;
-        let (fa, aa) = hit_face(scene, &solved, p + across + Vec3::Z, -Vec3::Z);
-        let (fb, ab) = hit_face(scene, &solved, p - across + Vec3::Z, -Vec3::Z);
-        let (la, lb) = (solved.radiance(fa, aa).x, solved.radiance(fb, ab).x);
-        let step = (solved.b[fa].x - solved.b[fb].x).abs() / std::f32::consts::PI;
-        eprintln!("at {p}: faces {fa} and {fb}, radiance {la} and {lb}, flat step {step}");
+        let (fa, fb) = assert_continuous_across(scene, &solved, p, across);
         assert_ne!(fa, fb);
-        assert!(
-            (la - lb).abs() < 0.05 * step.max(1e-6) + 1e-6,
-            "{la} vs {lb} across faces {fa}, {fb} (flat step {step})"
-        );
     }
 }
 
@@ -397,39 +396,9 @@ intensity = [5, 5, 5]
 /// flat faces' own step).
 #[test]
 fn unequal_mesh_triangles_shade_continuously_across_their_edge() {
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("two.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 3 3 0\nf 1 2 3\nf 2 4 3\n").unwrap();
-    let text = r#"
-[render]
-integrator = "radiosity"
-[camera]
-position = [1, 1, 5]
-look_at = [1, 1, 0]
-[radiosity]
-patch_size = 0.3
-[materials.m]
-type = "diffuse"
-albedo = [0.5, 0.5, 0.5]
-[[shapes]]
-type = "mesh"
-file = "two.obj"
-material = "m"
-[[lights]]
-type = "point"
-position = [0.2, 0.3, 0.4]
-intensity = [1, 1, 1]
-"#;
-    let loaded = parse(&dir.path().join("two.toml"), text, &Overrides::default()).unwrap();
-    let scene = &loaded.scene;
-    let solved = Solution::solve(scene, &loaded.settings.radiosity, &|_| {}).unwrap();
+    let two = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 3 3 0\nf 1 2 3\nf 2 4 3\n";
+    let (loaded, solved) = solved_mesh(two, [1.0, 1.0, 5.0], [0.2, 0.3, 0.4]);
     for t in [0.3f32, 0.5, 0.8] {
-        let p = Vec3::new(1.0 - t, t, 0.0);
-        let across = Vec3::new(1.0, 1.0, 0.0).normalize() * 1e-4;
-        let (fa, aa) = hit_face(scene, &solved, p + across + Vec3::Z, -Vec3::Z);
-        let (fb, ab) = hit_face(scene, &solved, p - across + Vec3::Z, -Vec3::Z);
-        let (la, lb) = (solved.radiance(fa, aa).x, solved.radiance(fb, ab).x);
-        let step = (solved.b[fa].x - solved.b[fb].x).abs() / std::f32::consts::PI;
-        eprintln!("edge at {t}: radiance {la} and {lb}, flat step {step}");
-        assert!((la - lb).abs() < 0.05 * step.max(1e-6) + 1e-6, "{la} vs {lb} (flat step {step})");
+        assert_continuous_across(&loaded.scene, &solved, Vec3::new(1.0 - t, t, 0.0), Vec3::new(1.0, 1.0, 0.0));
     }
 }

@@ -93,6 +93,59 @@ pub fn read(path: &Path) -> Result<Image> {
     }
 }
 
+/// How the integer codes of an 8- or 16-bit image file map to linear
+/// values (float files are linear whatever this says).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Encoding {
+    /// The sRGB curve.
+    Srgb,
+    /// Code / maximum code.
+    Linear,
+    /// (Code / maximum code) ^ gamma.
+    Gamma(f32),
+}
+
+impl Encoding {
+    fn decode(self, x: f32) -> f32 {
+        match self {
+            Encoding::Srgb => crate::color::srgb_decode(x),
+            Encoding::Linear => x,
+            Encoding::Gamma(g) => x.powf(g),
+        }
+    }
+}
+
+/// Read a texture's image as linear RGB: EXR and PFM as stored, PNG (8
+/// or 16 bits), JPEG and TGA decoded by `encoding`.
+///
+/// # Errors
+/// The file is missing, of an unknown kind, or malformed.
+pub fn read_texture(path: &Path, encoding: Encoding) -> Result<Image> {
+    let fail = |msg: String| Error::Input { path: path.to_path_buf(), msg };
+    let format = match extension(path).as_deref() {
+        Some("exr" | "pfm") => return read(path),
+        Some("png") => image::ImageFormat::Png,
+        Some("jpg" | "jpeg") => image::ImageFormat::Jpeg,
+        Some("tga") => image::ImageFormat::Tga,
+        _ => return Err(fail("unknown texture format (use .png, .jpg, .tga, .exr or .pfm)".into())),
+    };
+    let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read ({e})")))?;
+    let img = image::load_from_memory_with_format(&bytes, format)
+        .map_err(|e| fail(format!("not a readable {format:?} image ({e})")))?;
+    // 16-bit files keep their precision; anything else is read as 8 bits.
+    let pixels: Vec<Rgb> = if matches!(
+        img.color(),
+        image::ColorType::L16 | image::ColorType::La16 | image::ColorType::Rgb16 | image::ColorType::Rgba16
+    ) {
+        let d = |c: u16| encoding.decode(f32::from(c) / 65535.0);
+        img.to_rgb16().pixels().map(|p| Rgb::new(d(p.0[0]), d(p.0[1]), d(p.0[2]))).collect()
+    } else {
+        let d = |c: u8| encoding.decode(f32::from(c) / 255.0);
+        img.to_rgb8().pixels().map(|p| Rgb::new(d(p.0[0]), d(p.0[1]), d(p.0[2]))).collect()
+    };
+    film_from(img.width() as usize, img.height() as usize, pixels).map_err(fail)
+}
+
 /// A film of `w` x `h` from pixels given row by row from the top, refusing
 /// sizes the renderer would not allocate.
 fn film_from(w: usize, h: usize, pixels: Vec<Rgb>) -> std::result::Result<Image, String> {

@@ -38,5 +38,6 @@ pub mod sequence;
 pub mod settings;
 pub mod shape;
 pub mod sheet;
+pub mod texture;
 
 pub use error::{Error, Result};

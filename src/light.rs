@@ -12,12 +12,15 @@ use std::f32::consts::PI;
 /// One light source.
 #[derive(Debug, Clone)]
 pub enum Light {
-    /// Shape `shape` emits radiance `emission` from its front side.
+    /// Shape `shape` emits radiance `emission` from its front side (and
+    /// its back when `two_sided`).
     Area {
         /// Index of the emitting shape.
         shape: u32,
         /// Emitted radiance.
         emission: Rgb,
+        /// Whether the back side emits too.
+        two_sided: bool,
     },
     /// Isotropic point light of intensity `intensity` (W/sr).
     Point {
@@ -128,7 +131,10 @@ impl Light {
     #[must_use]
     pub fn power(&self, ctx: &LightContext) -> Rgb {
         match self {
-            Light::Area { shape, emission } => PI * *emission * ctx.shapes[*shape as usize].area(),
+            Light::Area { shape, emission, two_sided } => {
+                let sides = if *two_sided { 2.0 } else { 1.0 };
+                sides * PI * *emission * ctx.shapes[*shape as usize].area()
+            }
             Light::Point { intensity, .. } => 4.0 * PI * *intensity,
             // The smooth step in cos theta integrates to one half of its
             // width, so the power is exact.
@@ -151,16 +157,19 @@ impl Light {
     #[must_use]
     pub fn sample_li(&self, ctx: &LightContext, x: Vec3, u: Vec2) -> Option<LightSample> {
         match self {
-            Light::Area { shape, emission } => {
+            Light::Area { shape, emission, two_sided } => {
                 let (sp, pdf) = ctx.shapes[*shape as usize].sample_toward(x, u)?;
                 let d = sp.p - x;
                 let dist = d.length();
                 let wi = d / dist;
-                // Emission leaves the front side only.
-                if sp.n.dot(wi) >= 0.0 || pdf <= 0.0 || !pdf.is_finite() {
+                let cos = sp.n.dot(wi);
+                // Emission leaves the front side (both, two-sided); the
+                // normal reported is the emitting side's.
+                let n = if cos < 0.0 { sp.n } else { -sp.n };
+                if (cos >= 0.0 && !*two_sided) || cos == 0.0 || pdf <= 0.0 || !pdf.is_finite() {
                     return None;
                 }
-                Some(LightSample { wi, dist, li: *emission, pdf, delta: false, n: sp.n })
+                Some(LightSample { wi, dist, li: *emission, pdf, delta: false, n })
             }
             Light::Point { position, intensity } => {
                 let d = *position - x;
@@ -213,11 +222,11 @@ impl Light {
             Light::Spot { axis, cos_total, .. } => {
                 Some(Frame::from_normal(*axis).to_world(sampling::uniform_cone(u, *cos_total)))
             }
-            Light::Area { shape, .. } => match &ctx.shapes[*shape as usize] {
+            Light::Area { shape, two_sided: false, .. } => match &ctx.shapes[*shape as usize] {
                 Geometry::Quad(q) => Some(Frame::from_normal(q.normal).to_world(sampling::cosine_hemisphere(u))),
                 _ => None,
             },
-            Light::Directional { .. } | Light::Background { .. } => None,
+            Light::Area { two_sided: true, .. } | Light::Directional { .. } | Light::Background { .. } => None,
         }
     }
 
@@ -238,22 +247,30 @@ impl Light {
             c + f.x * d.x + f.y * d.y
         };
         match self {
-            Light::Area { shape, emission } => {
+            Light::Area { shape, emission, two_sided } => {
                 let g = &ctx.shapes[*shape as usize];
                 let sp = g.sample_area(u_pos);
-                // Cosine-weighted about the front normal: Le cos / (pdf_A pdf_w) = Le pi A.
+                // A two-sided emitter picks its side by halves of u_dir.x
+                // (each side then has half the direction density).
+                let (n, u_dir, sides) = match *two_sided {
+                    false => (sp.n, u_dir, 1.0),
+                    true if u_dir.x < 0.5 => (sp.n, Vec2::new(2.0 * u_dir.x, u_dir.y), 2.0),
+                    true => (-sp.n, Vec2::new((2.0 * u_dir.x - 1.0).min(1.0 - f32::EPSILON), u_dir.y), 2.0),
+                };
+                // Cosine-weighted about the emitting normal: Le cos /
+                // (pdf_A pdf_w) = Le pi A per side.
                 let dir = match self.emission_dir(ctx, u_dir) {
                     Some(d) => d,
-                    None => Frame::from_normal(sp.n).to_world(sampling::cosine_hemisphere(u_dir)),
+                    None => Frame::from_normal(n).to_world(sampling::cosine_hemisphere(u_dir)),
                 };
                 Some(Emission {
                     origin: sp.p,
                     dir,
-                    power: *emission * PI * g.area(),
+                    power: *emission * (sides * PI * g.area()),
                     surface: Some((*shape, sp.index)),
-                    seen: Some((sp.n, *emission)),
+                    seen: Some((n, *emission)),
                     pdf_pos: 1.0 / g.area(),
-                    pdf_dir: sampling::cosine_hemisphere_pdf(dir.dot(sp.n)),
+                    pdf_dir: sampling::cosine_hemisphere_pdf(dir.dot(n)) / sides,
                 })
             }
             Light::Point { position, intensity } => Some(Emission {
@@ -315,8 +332,12 @@ impl Light {
     pub fn emission_pdf(&self, ctx: &LightContext, n: Vec3, dir: Vec3) -> (f32, f32) {
         let disc = 1.0 / (PI * ctx.scene_radius * ctx.scene_radius);
         match self {
-            Light::Area { shape, .. } => {
+            Light::Area { shape, two_sided, .. } => {
                 let g = &ctx.shapes[*shape as usize];
+                if *two_sided {
+                    // Either side, half the time each (`n` is either).
+                    return (1.0 / g.area(), 0.5 * sampling::cosine_hemisphere_pdf(dir.dot(n).abs()));
+                }
                 // Quads emit about their fixed normal, the others about the point's.
                 let axis = match g {
                     Geometry::Quad(q) => q.normal,
@@ -362,6 +383,70 @@ impl Light {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sampling::{Pass, Rng};
+    use crate::shape::Quad;
+
+    /// Irradiance at height `h` above the centre of a Lambertian square
+    /// of half-side `a` and radiance `l`, facing it: four times the
+    /// corner-aligned parallel-rectangle form factor
+    /// F = (1 / 2 pi) [X atan(Y) + ...] with A = B = a / h, times pi l.
+    fn square_irradiance(l: f64, a: f64, h: f64) -> f64 {
+        let t = a / h;
+        let s = (1.0 + t * t).sqrt();
+        let corner = (2.0 * (t / s) * (t / s).atan()) / (2.0 * std::f64::consts::PI);
+        4.0 * std::f64::consts::PI * l * corner
+    }
+
+    /// Monte Carlo irradiance at `x` (normal `n`) from `light` by
+    /// `sample_li`: the mean and its standard error.
+    fn irradiance(light: &Light, ctx: &LightContext, x: Vec3, n: Vec3, samples: usize) -> (f64, f64) {
+        let mut rng = Rng::new(3, Pass::Test, 0, 0);
+        let (mut sum, mut sum2) = (0.0f64, 0.0f64);
+        for _ in 0..samples {
+            let e =
+                light.sample_li(ctx, x, rng.vec2()).map_or(0.0, |s| f64::from(s.li.x * s.wi.dot(n).max(0.0) / s.pdf));
+            sum += e;
+            sum2 += e * e;
+        }
+        let mean = sum / samples as f64;
+        (mean, ((sum2 / samples as f64 - mean * mean) / samples as f64).sqrt())
+    }
+
+    #[test]
+    fn two_sided_area_lights_light_both_sides_with_their_closed_form() {
+        let quad = Quad::new(Vec3::new(-1.0, -1.0, 0.0), Vec3::new(2.0, 0.0, 0.0), Vec3::new(0.0, 2.0, 0.0)).unwrap();
+        let shapes = [Geometry::Quad(quad)];
+        let ctx = LightContext { shapes: &shapes, scene_radius: 3.0, scene_center: Vec3::ZERO };
+        let both = Light::Area { shape: 0, emission: Rgb::splat(2.0), two_sided: true };
+        let front = Light::Area { shape: 0, emission: Rgb::splat(2.0), two_sided: false };
+        let want = square_irradiance(2.0, 1.0, 0.5);
+        // 5 standard errors: the estimate's own spread decides.
+        for (z, n) in [(0.5, -Vec3::Z), (-0.5, Vec3::Z)] {
+            let (e, se) = irradiance(&both, &ctx, Vec3::new(0.0, 0.0, z), n, 100_000);
+            assert!((e - want).abs() < 5.0 * se, "z {z}: {e} +- {se} vs {want}");
+        }
+        let (above, _) = irradiance(&front, &ctx, Vec3::new(0.0, 0.0, 0.5), -Vec3::Z, 1000);
+        let (below, _) = irradiance(&front, &ctx, Vec3::new(0.0, 0.0, -0.5), Vec3::Z, 1000);
+        assert!(above > 0.0 && below == 0.0);
+        // Power: pi L A per side, and photons leave each side half the time
+        // carrying the whole light's power, with densities that agree.
+        assert!((both.power(&ctx).x - 2.0 * front.power(&ctx).x).abs() < 1e-4);
+        let mut rng = Rng::new(4, Pass::Test, 0, 0);
+        let m = 20_000;
+        let mut down = 0usize;
+        for _ in 0..m {
+            let e = both.sample_le(&ctx, rng.vec2(), rng.vec2()).unwrap();
+            assert!((e.power.x - both.power(&ctx).x).abs() < 1e-3);
+            let (n, le) = e.seen.unwrap();
+            assert!(e.dir.dot(n) > 0.0 && le.x == 2.0);
+            let (pos, dir) = both.emission_pdf(&ctx, n, e.dir);
+            assert!((pos - e.pdf_pos).abs() < 1e-6 && (dir - e.pdf_dir).abs() <= 1e-5 * dir, "{dir} {}", e.pdf_dir);
+            down += usize::from(e.dir.z < 0.0);
+        }
+        // Binomial(m, 1/2): 5 standard deviations.
+        let sd = (m as f64 * 0.25).sqrt();
+        assert!((down as f64 - 0.5 * m as f64).abs() < 5.0 * sd, "{down} of {m}");
+    }
 
     #[test]
     fn spot_power_matches_numerical_integral() {

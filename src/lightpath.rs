@@ -212,6 +212,7 @@ pub fn walk<S: LightSink>(
             }
         };
         let material = scene.material(&hit);
+        let material = &*material;
         let toward_light = -ray.dir;
         let pdf_fwd =
             if S::NEEDS_DENSITIES { pdf_dir * toward_light.dot(hit.shading.ng).abs() / (hit.t * hit.t) } else { 0.0 };

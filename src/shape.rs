@@ -250,6 +250,8 @@ pub struct Mesh {
     pub normals: Vec<Vec3>,
     /// Vertex indices of each triangle (counter-clockwise front).
     pub triangles: Vec<[u32; 3]>,
+    /// Texture coordinates, one per position, or empty.
+    pub uvs: Vec<Vec2>,
     /// Cumulative triangle areas, for area sampling.
     area_cdf: Vec<f32>,
 }
@@ -259,7 +261,7 @@ impl Mesh {
     /// triangle is left.
     #[must_use]
     pub fn new(positions: Vec<Vec3>, normals: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Option<Self> {
-        let mut mesh = Mesh { positions, normals, triangles: Vec::new(), area_cdf: Vec::new() };
+        let mut mesh = Mesh { positions, normals, triangles: Vec::new(), uvs: Vec::new(), area_cdf: Vec::new() };
         let mut total = 0.0f64;
         for tri in triangles {
             let area = 0.5 * mesh.triangle_of(tri).cross().length();
@@ -337,6 +339,18 @@ impl Mesh {
             + self.normals[bb as usize] * b.x
             + self.normals[c as usize] * b.y;
         n.try_normalize()
+    }
+
+    /// Texture coordinates at barycentrics `b` of triangle `i`: the
+    /// vertices' where the mesh has them, else pbrt's default of (0, 0),
+    /// (1, 0) and (1, 1) at the three corners.
+    #[must_use]
+    pub fn texture_uv(&self, i: usize, b: Vec2) -> Vec2 {
+        if self.uvs.is_empty() {
+            return Vec2::new(b.x + b.y, b.y);
+        }
+        let [a, bb, c] = self.triangles[i];
+        self.uvs[a as usize] * (1.0 - b.x - b.y) + self.uvs[bb as usize] * b.x + self.uvs[c as usize] * b.y
     }
 
     /// A point uniformly distributed over the surface: (triangle, barycentrics).

@@ -166,6 +166,26 @@ fn furnace_box() {
     }
 }
 
+/// The furnace with a two-sided emitter inside it: a quad that emits Le
+/// and reflects rho from both sides adds surface to the furnace but
+/// changes no radiance, Le / (1 - rho) everywhere. The camera sees the
+/// quad's back, and every integrator that can follow emitters both ways
+/// must find its back side's emission (a one-sided quad would show as a
+/// darker patch, and would darken the box around it).
+#[test]
+fn a_two_sided_emitter_in_the_furnace_changes_nothing() {
+    let (le, rho) = (0.5f64, 0.7f64);
+    let inner = format!(
+        "[[shapes]]\ntype = \"quad\"\norigin = [0.6, -0.8, -0.8]\nedge_u = [0, 1.6, 0]\nedge_v = [0, 0, 1.2]\n\
+         material = \"m\"\nemission = [{le}, {le}, {le}]\ntwo_sided = true\n"
+    );
+    for (integrator, spp) in [("path", 8), ("bdpt", 4), ("light", 8)] {
+        common::check_mean(&format!("{integrator}, two-sided emitter"), le / (1.0 - rho), |seed| {
+            render(&common::scene(&(common::furnace_text(integrator, 16, spp, seed, le, rho) + &inner)), 2)
+        });
+    }
+}
+
 /// A glass sphere in a uniform white environment (no other light) renders
 /// as the environment: Fresnel reflection and refraction conserve energy,
 /// and the radiance scaling on entering and leaving cancels.
@@ -251,5 +271,104 @@ material = "m"
         assert!((n.length() - 1.0).abs() < 1e-6);
         let wi = photon_render::math::reflect(-ray.dir, if n.dot(ray.dir) > 0.0 { -n } else { n });
         ray = photon_render::scene::spawn(&hit, wi);
+    }
+}
+
+/// A textured quad filling the view under a white background shows its
+/// texture: the only light is the background, nothing else is in the
+/// scene, so a diffuse point reflects exactly its albedo, and each 4 x 4
+/// block's mean over 16 renders must match the texture averaged over
+/// the block's footprint (the quad is perpendicular to the view, so
+/// pixels map linearly to its (s, t): s to the right, t up), within
+/// Student's t of the renders' spread. A texture turned, mirrored or
+/// shifted by a texel fails by far more.
+#[test]
+fn a_textured_quad_shows_its_texture() {
+    use photon_render::color::Rgb;
+    use photon_render::imagefile::{self, Encoding};
+    use photon_render::math::Vec2;
+    use photon_render::raster::Image;
+    use photon_render::texture::{ImageTexture, Wrap};
+    let dir = tempfile::tempdir().unwrap();
+    let mut texels = Image::new(3, 2).unwrap();
+    texels.pixels = vec![
+        Rgb::new(0.8, 0.1, 0.1),
+        Rgb::new(0.1, 0.8, 0.1),
+        Rgb::new(0.1, 0.1, 0.8),
+        Rgb::new(0.6, 0.6, 0.1),
+        Rgb::new(0.1, 0.6, 0.6),
+        Rgb::new(0.5, 0.5, 0.5),
+    ];
+    let file = dir.path().join("t.png");
+    imagefile::write(&texels, &file, 0.0).unwrap();
+    let mut texture = ImageTexture::new(imagefile::read_texture(&file, Encoding::Srgb).unwrap());
+    texture.wrap = Wrap::Clamp;
+    let size = 16u32;
+    let fov = 2.0 * 0.5f64.atan().to_degrees();
+    let text = |seed: u64| {
+        format!(
+            r#"
+[render]
+integrator = "path"
+width = {size}
+height = {size}
+spp = 4
+seed = {seed}
+background = [1, 1, 1]
+[camera]
+position = [0, 0, 1]
+look_at = [0, 0, 0]
+fov = {fov}
+[textures.t]
+file = "t.png"
+wrap = "clamp"
+[materials.m]
+type = "diffuse"
+texture = "t"
+[[shapes]]
+type = "quad"
+origin = [-0.5, -0.5, 0]
+edge_u = [1, 0, 0]
+edge_v = [0, 1, 0]
+material = "m"
+"#
+        )
+    };
+    let renders: Vec<Image> = (0..16)
+        .map(|seed| {
+            let path = dir.path().join("s.toml");
+            let loaded = photon_render::scene::parse(&path, &text(seed), &Default::default()).unwrap();
+            render(&loaded, 2)
+        })
+        .collect();
+    let block = 4u32;
+    for by in 0..size / block {
+        for bx in 0..size / block {
+            // The texture's mean over the block, from 8 x 8 points a pixel.
+            let mut want = Rgb::ZERO;
+            let n = block * 8;
+            for j in 0..n {
+                for i in 0..n {
+                    let s = (f64::from(bx * block) + (f64::from(i) + 0.5) / 8.0) / f64::from(size);
+                    let t = 1.0 - (f64::from(by * block) + (f64::from(j) + 0.5) / 8.0) / f64::from(size);
+                    want += texture.eval(Vec2::new(s as f32, t as f32));
+                }
+            }
+            let want = want / (n * n) as f32;
+            for c in 0..3 {
+                let means: Vec<f64> = renders
+                    .iter()
+                    .map(|r| f64::from(r.block_mean(bx * block, by * block, (bx + 1) * block, (by + 1) * block)[c]))
+                    .collect();
+                let (mean, std) = mean_std(&means);
+                let se = std / 4.0;
+                let exact = f64::from(want[c]);
+                assert!(
+                    (mean - exact).abs() < common::T15 * se + 1e-6,
+                    "block ({bx}, {by}) channel {c}: {mean} +- {se} vs {exact}"
+                );
+                assert!(se < 0.02 * exact, "block ({bx}, {by}): standard error {se} of {exact}");
+            }
+        }
     }
 }

@@ -231,7 +231,7 @@ fn materials_and_media_map_to_their_equivalents() {
          AttributeBegin MediumInterface \"fog\" \"\" Material \"interface\" Shape \"sphere\" AttributeEnd\n";
     let c = pbrt::convert_text(&path, text, false).unwrap();
     let m = &c.desc.materials;
-    assert!(matches!(m["a"], MaterialDesc::Diffuse { albedo: [0.1, 0.2, 0.3] }));
+    assert!(matches!(m["a"], MaterialDesc::Diffuse { albedo: [0.1, 0.2, 0.3], texture: None }));
     let MaterialDesc::Dielectric { ior, .. } = m["b"] else { panic!() };
     close(ior, 1.5185, "BK7 at 550 nm");
     let MaterialDesc::Mirror { reflectance } = m["c"] else { panic!() };
@@ -269,7 +269,7 @@ fn bad_input_is_one_located_line_and_exit_2() {
             "WorldBegin\nAttributeBegin\nAttributeEnd\nAttributeEnd\n",
             "4:1: AttributeEnd without its AttributeBegin",
         ),
-        ("unknown", "WorldBegin\nShape \"disk\"\n", "2:1: Shape \"disk\" is not read here"),
+        ("unknown", "WorldBegin\nShape \"curve\"\n", "2:1: Shape \"curve\" is not read here"),
         (
             "param",
             "WorldBegin\nShape \"sphere\" \"float wobble\" 2\n",
@@ -313,7 +313,7 @@ fn lenient_reading_warns_once_per_kind() {
         &path,
         "Film \"rgb\" \"integer xresolution\" 8 \"integer yresolution\" 8\nWorldBegin\n\
          LightSource \"point\" \"point3 from\" [0 0 -2]\n\
-         Shape \"disk\"\nShape \"disk\" \"float radius\" 2\nShape \"cylinder\"\nShape \"sphere\" \"float wobble\" 1\n",
+         Shape \"curve\"\nShape \"curve\" \"float width\" 2\nMaterial \"hair\"\nShape \"sphere\" \"float wobble\" 1\n",
     )
     .unwrap();
     let strict = exe().arg(&path).arg("-o").arg(dir.path().join("a.png")).arg("--quiet").output().unwrap();
@@ -323,7 +323,7 @@ fn lenient_reading_warns_once_per_kind() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     let warnings: Vec<&str> = stderr.lines().filter(|l| l.contains("warning")).collect();
-    assert_eq!(warnings.len(), 3, "disk, cylinder, wobble: {stderr}");
+    assert_eq!(warnings.len(), 3, "curve, hair, wobble: {stderr}");
     assert!(dir.path().join("b.png").exists());
 }
 
@@ -459,4 +459,157 @@ fn motion_flags_end_with_their_attribute_and_tiny_scales_load() {
     let text = "WorldBegin\nLightSource \"point\" \"point3 from\" [0 0 1]\nScale 1e-4 1e-4 1e-4\n\
                 Shape \"trianglemesh\" \"point3 P\" [0 0 0  1 0 0  0 1 0] \"integer indices\" [0 1 2]\n";
     build::parse_pbrt(&path, text, &Overrides::default()).unwrap();
+}
+
+/// The winding-weighted normal and total area of a converted triangle
+/// shape, in the world.
+fn triangles_area_normal(shape: &ShapeDesc) -> (f64, [f64; 3]) {
+    let ShapeDesc::Triangles { positions, indices, transform, .. } = shape else { panic!("{shape:?}") };
+    let m =
+        transform.unwrap_or([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]);
+    let world = |p: [f32; 3]| -> [f64; 3] {
+        let mut out = [0.0; 3];
+        for (r, o) in out.iter_mut().enumerate() {
+            *o = (0..3).map(|c| f64::from(m[r][c]) * f64::from(p[c])).sum::<f64>() + f64::from(m[r][3]);
+        }
+        out
+    };
+    let (mut area, mut n) = (0.0, [0.0f64; 3]);
+    for t in indices.chunks_exact(3) {
+        let [a, b, c] = [t[0], t[1], t[2]].map(|i| world(positions[i as usize]));
+        let (u, v) = ([b[0] - a[0], b[1] - a[1], b[2] - a[2]], [c[0] - a[0], c[1] - a[1], c[2] - a[2]]);
+        let w = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+        area += 0.5 * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+        for k in 0..3 {
+            n[k] += w[k];
+        }
+    }
+    (area, n)
+}
+
+/// Disks and cylinders become triangle meshes of the quadric's exact
+/// area (so an emitter keeps its power), facing pbrt's way (a disk's +z,
+/// turned by ReverseOrientation; a cylinder's outside); `power` divides
+/// by pi times pbrt's object-space area, and by two more for a two-sided
+/// emitter; loopsubdiv keeps its control mesh and levels, and the scene
+/// refines it (4^levels triangles).
+#[test]
+fn disks_cylinders_subdivision_surfaces_and_two_sided_emitters() {
+    let d = desc(
+        "WorldBegin\n\
+         AttributeBegin Translate 0 0 5 ReverseOrientation\n\
+           AreaLightSource \"diffuse\" \"rgb L\" [1 1 1] \"float power\" 100\n\
+           Shape \"disk\" \"float radius\" 2\n\
+         AttributeEnd\n\
+         AttributeBegin Scale 2 2 2\n\
+           AreaLightSource \"diffuse\" \"rgb L\" [1 1 1] \"float power\" 100 \"bool twosided\" true\n\
+           Shape \"cylinder\" \"float radius\" 0.5 \"float zmin\" 0 \"float zmax\" 3\n\
+         AttributeEnd\n\
+         Shape \"disk\" \"float radius\" 1 \"float innerradius\" 0.5 \"float phimax\" 180 \"float height\" 1\n\
+         Shape \"loopsubdiv\" \"integer levels\" 3 \"point3 P\" [1 1 1  -1 -1 1  -1 1 -1  1 -1 -1]\n\
+           \"integer indices\" [0 1 2  0 3 1  0 2 3  1 3 2]\n",
+    );
+    let (area, n) = triangles_area_normal(&d.shapes[0]);
+    assert!((area - PI * 4.0).abs() < 1e-4 * area, "disk area {area}");
+    assert!(n[2] < 0.0 && n[0].abs() < 1e-6 * area && n[1].abs() < 1e-6 * area, "reversed disk faces down: {n:?}");
+    let ShapeDesc::Triangles { emission: Some(l), two_sided: false, .. } = &d.shapes[0] else { panic!() };
+    close(l[0], 100.0 / (PI * PI * 4.0), "disk power over pi times its area");
+    // The cylinder: area 2 pi r h in its own space (pbrt's measure), four
+    // times that in the world; two-sided, so power / (2 pi A).
+    let (area, _) = triangles_area_normal(&d.shapes[1]);
+    assert!((area - 4.0 * 0.5 * 3.0 * 2.0 * PI).abs() < 1e-4 * area, "cylinder area {area}");
+    let ShapeDesc::Triangles { emission: Some(l), two_sided: true, normals: Some(_), .. } = &d.shapes[1] else {
+        panic!("{:?}", d.shapes[1])
+    };
+    close(l[0], 100.0 / (2.0 * PI * 0.5 * 3.0 * 2.0 * PI), "two-sided cylinder power");
+    // Half an annulus: (pi / 2)(1 - 1/4).
+    let (area, n) = triangles_area_normal(&d.shapes[2]);
+    assert!((area - 0.5 * PI * 0.75).abs() < 1e-4 * area && n[2] > 0.0, "half annulus {area} {n:?}");
+    let ShapeDesc::Triangles { subdivision: Some(3), indices, .. } = &d.shapes[3] else { panic!("{:?}", d.shapes[3]) };
+    assert_eq!(indices.len(), 12);
+    // Built: the tetrahedron refined three times, and two-sided emission
+    // carried to the light.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("s.pbrt");
+    std::fs::write(
+        &path,
+        "WorldBegin\nAreaLightSource \"diffuse\" \"bool twosided\" true\n\
+         Shape \"loopsubdiv\" \"integer levels\" 3 \"point3 P\" [1 1 1  -1 -1 1  -1 1 -1  1 -1 -1]\n\
+         \"integer indices\" [0 1 2  0 3 1  0 2 3  1 3 2]\n",
+    )
+    .unwrap();
+    let loaded = build::load(&path, &Overrides::default()).unwrap();
+    let photon_render::shape::Geometry::Mesh(mesh) = &loaded.scene.geometry[0] else { panic!() };
+    assert_eq!(mesh.triangles.len(), 4 * 64);
+    assert!(loaded.scene.shapes[0].two_sided);
+    // Too many levels is a located error.
+    let e = try_desc("WorldBegin\nShape \"loopsubdiv\" \"integer levels\" 12 \"point3 P\" [0 0 0 1 0 0 0 1 0] \"integer indices\" [0 1 2]\n", false)
+        .unwrap_err();
+    assert!(e.contains("t.pbrt:2:") && e.contains("levels"), "{e}");
+}
+
+/// A spectrum named by a file is read from it (wavelength-value pairs,
+/// `#` comments): a conductor's eta and k give its F0 per wavelength, so
+/// a gold-like pair reflects red over blue; a file that is not pairs of
+/// numbers is a located error naming the file.
+#[test]
+fn spectra_are_read_from_files() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("eta.spd"), "# eta\n400 1.5\n500 0.9\n600 0.25\n700 0.16\n").unwrap();
+    std::fs::write(dir.path().join("k.spd"), "400 1.9 500 1.9 600 3.0 700 4.0\n").unwrap();
+    std::fs::write(dir.path().join("bad.spd"), "400 1.9 500\n").unwrap();
+    let path = dir.path().join("t.pbrt");
+    let text = "WorldBegin\nMaterial \"conductor\" \"spectrum eta\" \"eta.spd\" \"spectrum k\" \"k.spd\"\n\
+                Shape \"sphere\"\n";
+    let c = pbrt::convert_text(&path, text, false).unwrap();
+    let reflectance = c
+        .desc
+        .materials
+        .values()
+        .find_map(|m| if let MaterialDesc::Mirror { reflectance } = m { Some(*reflectance) } else { None })
+        .unwrap_or_else(|| panic!("{:?}", c.desc.materials));
+    assert!(reflectance[0] > reflectance[1] && reflectance[1] > reflectance[2], "{reflectance:?}");
+    let bad = text.replace("k.spd", "bad.spd");
+    let e = pbrt::convert_text(&path, &bad, false).unwrap_err().to_string();
+    assert!(e.contains("t.pbrt:2:") && e.contains("bad.spd") && e.contains("pairs"), "{e}");
+}
+
+/// Image textures: "imagemap" becomes a `[textures]` entry with its
+/// parameters (pbrt's default encoding: sRGB for a PNG, linear for
+/// anything else), a "scale" of one by a constant scales it, "texture
+/// reflectance" of a diffuse (or coateddiffuse) material names it, and a
+/// trianglemesh's "uv" are carried to its `uvs`. An unknown wrap is a
+/// located error; another mapping than uv is refused.
+#[test]
+fn image_textures_and_texture_coordinates_are_carried() {
+    let d = desc(
+        "WorldBegin\n\
+         Texture \"grid\" \"spectrum\" \"imagemap\" \"string filename\" \"lines.png\" \"float uscale\" 2 \"float vdelta\" 0.5\n\
+           \"string wrap\" \"clamp\" \"bool invert\" true\n\
+         Texture \"sgrid\" \"spectrum\" \"scale\" \"float scale\" 0.5 \"texture tex\" \"grid\"\n\
+         Texture \"hdr\" \"spectrum\" \"imagemap\" \"string filename\" \"sky.exr\"\n\
+         Material \"diffuse\" \"texture reflectance\" \"sgrid\"\n\
+         Shape \"trianglemesh\" \"point2 uv\" [0 0 5 0 5 5 0 5] \"integer indices\" [0 1 2 2 3 0]\n\
+           \"point3 P\" [-1 -1 0 1 -1 0 1 1 0 -1 1 0]\n\
+         Material \"coateddiffuse\" \"texture reflectance\" \"hdr\"\n\
+         Shape \"sphere\"\n",
+    );
+    let grid = &d.textures["grid"];
+    assert_eq!((grid.uscale, grid.vscale, grid.udelta, grid.vdelta), (2.0, 1.0, 0.0, 0.5));
+    assert_eq!((grid.wrap.as_str(), grid.encoding.as_str(), grid.invert), ("clamp", "srgb", true));
+    assert!(grid.file.ends_with("lines.png"));
+    assert_eq!(d.textures["sgrid"].scale, [0.5; 3]);
+    assert_eq!(d.textures["hdr"].encoding, "linear");
+    let ShapeDesc::Triangles { uvs: Some(uvs), material, .. } = &d.shapes[0] else { panic!("{:?}", d.shapes[0]) };
+    assert_eq!(uvs[2], [5.0, 5.0]);
+    let MaterialDesc::Diffuse { texture: Some(t), .. } = &d.materials[material] else { panic!("{:?}", d.materials) };
+    assert_eq!(t, "sgrid");
+    let ShapeDesc::Sphere { material, .. } = &d.shapes[1] else { panic!() };
+    assert!(matches!(&d.materials[material], MaterialDesc::CookTorrance { texture: Some(t), .. } if t == "hdr"));
+    let e = try_desc("WorldBegin\nTexture \"a\" \"spectrum\" \"imagemap\" \"string filename\" \"a.png\" \"string wrap\" \"mirror\"\n", false)
+        .unwrap_err();
+    assert!(e.contains("t.pbrt:2:") && e.contains("wrap"), "{e}");
+    let e = try_desc("WorldBegin\nTexture \"a\" \"spectrum\" \"imagemap\" \"string filename\" \"a.png\" \"string mapping\" \"spherical\"\n", false)
+        .unwrap_err();
+    assert!(e.contains("mapping") && e.contains("--lenient"), "{e}");
 }

@@ -94,5 +94,7 @@ fn hit_at(scene: &Scene, i: usize, sp: SurfacePoint, b: Option<Vec2>) -> Hit {
         front: true,
         shape: i as u32,
         prim: scene.accel().slot_of(i as u32, sp.index),
+        // Translucent materials take no texture.
+        uv: Vec2::ZERO,
     }
 }

@@ -354,6 +354,7 @@ impl Bdpt {
                 }
                 Flight::Surface(hit) => {
                     let material = scene.material(&hit);
+                    let material = &*material;
                     let mut v = Vertex::new(Kind::Surface(hit), hit.p, hit.shading.ng, beta);
                     v.delta = material.is_delta();
                     v.pdf_fwd = prev.area_density(pdf_dir, &v);
@@ -767,7 +768,7 @@ mod tests {
 
     /// The densities the weights use for a light's emission are those its
     /// sampling reports, for every kind of light (an area quad and sphere,
-    /// a point, a spot, a sun and the background).
+    /// a two-sided quad, a point, a spot, a sun and the background).
     #[test]
     fn emission_densities_match_the_lights_sampling() {
         let text = r#"
@@ -792,6 +793,14 @@ center = [0, 3, 0]
 radius = 0.5
 material = "m"
 emission = [2, 2, 2]
+[[shapes]]
+type = "quad"
+origin = [2, -1, 2]
+edge_u = [1, 0, 0]
+edge_v = [0, 1, 0]
+material = "m"
+emission = [1, 1, 1]
+two_sided = true
 [[lights]]
 type = "point"
 position = [0, 0, 2]
@@ -809,7 +818,7 @@ irradiance = [1, 1, 1]
         let loaded = crate::scene::parse(std::path::Path::new("inline.toml"), text, &Default::default()).unwrap();
         let scene = &loaded.scene;
         let ctx = scene.light_context();
-        assert_eq!(scene.lights.len(), 6, "{:?}", scene.lights);
+        assert_eq!(scene.lights.len(), 7, "{:?}", scene.lights);
         let mut rng = Rng::new(1, Pass::Test, 0, 0);
         for light in &scene.lights {
             for _ in 0..100 {

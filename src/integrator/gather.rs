@@ -86,6 +86,7 @@ pub fn walk(scene: &Scene, data: &PhotonData, mut ray: Ray, sampler: &mut Sample
         let Some(hit) = found else { break };
         distance += hit.t;
         let mat = scene.material(&hit);
+        let mat = &*mat;
         let wo = -ray.dir;
         let class = surface_class(mat);
         match class {
@@ -192,6 +193,7 @@ pub fn found_at(
     scratch: &mut Neighbors,
 ) -> Found {
     let ymat = scene.material(y);
+    let ymat = &*ymat;
     match surface_class(ymat) {
         SurfaceClass::Translucent => return Found { l: data.translucency.radiance_local(scene, y, wy), done: false },
         SurfaceClass::Delta | SurfaceClass::SharpGlossy => return Found { l: Rgb::ZERO, done: false },
@@ -318,6 +320,7 @@ pub fn trace_gather_ray(
             break;
         }
         let ymat = scene.material(&y);
+        let ymat = &*ymat;
         let sample_lights = surface_class(ymat).samples_lights();
         if sample_lights {
             out.l += beta * direct_light(scene, &ScatterVertex::surface(&y, ymat, wy), sampler, rays, 1, 1);

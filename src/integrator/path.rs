@@ -84,6 +84,7 @@ fn radiance(scene: &Scene, settings: &Settings, mut ray: Ray, sampler: &mut Samp
 
         let wo = -ray.dir;
         let mat = scene.material(&hit);
+        let mat = &*mat;
         if !mat.is_delta() {
             l += beta * direct_light(scene, &ScatterVertex::surface(&hit, mat, wo), sampler, rays, 1, 1);
         }

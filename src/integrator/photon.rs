@@ -134,6 +134,7 @@ fn at_gather_point(
     let params = EstimateParams::of(photons);
     let (hit, wo) = (&g.hit, g.wo);
     let mat = scene.material(hit);
+    let mat = &*mat;
     let n = gather_normal(hit, wo);
     if photons.gather == Gather::GlobalEstimate {
         return reflected(&pi.data.maps.global, hit, n, wo, mat, &params, &mut scratch.neighbors);

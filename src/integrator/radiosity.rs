@@ -93,11 +93,12 @@ impl RadiosityIntegrator {
                 if self.show_patches && solution.near_edge(face, st) {
                     return l;
                 }
-                return l + beta * solution.radiance(face, st);
+                return l + beta * textured(scene, &hit, solution.radiance(face, st));
             }
             // A mirror or glass: followed as its delta lobes sample it.
             l += beta * scene.emitted(&hit);
             let material = scene.material(&hit);
+            let material = &*material;
             let Some(s) =
                 material.sample(&hit.shading, -ray.dir, sampler.get_2d(), sampler.get_1d(), Transport::Radiance)
             else {
@@ -111,4 +112,23 @@ impl RadiosityIntegrator {
         }
         l
     }
+}
+
+/// Radiance `l` of a patch at `hit`, with its texture's detail put back:
+/// the solution sees a textured surface at its texture's mean albedo, so
+/// the reflected part (all but the emission) is scaled by the texel's
+/// albedo over that mean.
+fn textured(scene: &Scene, hit: &crate::scene::Hit, l: Rgb) -> Rgb {
+    let m = scene.shapes[hit.shape as usize].material as usize;
+    if scene.material_textures[m].is_none() {
+        return l;
+    }
+    let (Some(mean), Some(texel)) = (scene.mean_albedo(m), scene.material(hit).albedo()) else { return l };
+    let ratio = Rgb::new(
+        if mean.x > 0.0 { texel.x / mean.x } else { 0.0 },
+        if mean.y > 0.0 { texel.y / mean.y } else { 0.0 },
+        if mean.z > 0.0 { texel.z / mean.z } else { 0.0 },
+    );
+    let le = scene.emitted(hit);
+    le + (l - le) * ratio
 }

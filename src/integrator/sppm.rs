@@ -150,6 +150,7 @@ impl SppmPass {
     /// and the path's throughput, and how many they are.
     pub fn gather(&self, scene: &Scene, g: &GatherPoint, radius: f32, scratch: &mut Scratch) -> (Rgb, u32) {
         let mat = scene.material(&g.hit);
+        let mat = &*mat;
         let n = gather_normal(&g.hit, g.wo);
         let (sum, count) =
             self.data.maps.global.gather_within(g.hit.p, n, radius, &mut scratch.photon.neighbors, |ph| {
@@ -182,6 +183,7 @@ impl SppmPass {
 /// takes full weight: no shadow ray finds its light).
 fn direct_at(scene: &Scene, g: &GatherPoint, sampler: &mut Sampler, rays: &mut RayCount) -> Rgb {
     let mat = scene.material(&g.hit);
+    let mat = &*mat;
     let x = ScatterVertex::surface(&g.hit, mat, g.wo);
     let mut l = direct_light(scene, &x, sampler, rays, 1, 1);
     let (u, u_lobe) = (sampler.get_2d(), sampler.get_1d());

@@ -246,6 +246,30 @@ impl Material {
         }
     }
 
+    /// The diffuse albedo a texture may replace (Lambert's, or
+    /// cook-torrance's diffuse base), if the model has one.
+    #[must_use]
+    pub fn albedo(&self) -> Option<Rgb> {
+        match self {
+            Material::Diffuse(d) => Some(d.albedo),
+            Material::CookTorrance(c) => Some(c.albedo),
+            _ => None,
+        }
+    }
+
+    /// This material with its diffuse albedo replaced by `albedo` (held
+    /// in [0, 1], so a texture cannot create energy); unchanged if it has
+    /// none.
+    #[must_use]
+    pub fn with_albedo(&self, albedo: Rgb) -> Material {
+        let albedo = albedo.clamp(Rgb::ZERO, Rgb::ONE);
+        match self {
+            Material::Diffuse(_) => Material::Diffuse(Diffuse { albedo }),
+            Material::CookTorrance(c) => Material::CookTorrance(CookTorrance { albedo, ..c.clone() }),
+            other => other.clone(),
+        }
+    }
+
     /// The translucent model, if this is one.
     #[must_use]
     pub fn subsurface(&self) -> Option<&Subsurface> {

@@ -193,7 +193,7 @@ impl Patches {
         for (k, (shape, geometry)) in scene.shapes.iter().zip(&scene.geometry).enumerate() {
             let m = shape.material as usize;
             let rho = match &scene.materials[m] {
-                Material::Diffuse(d) => d.albedo,
+                Material::Diffuse(d) => scene.mean_albedo(m).unwrap_or(d.albedo),
                 Material::Mirror(_) | Material::Dielectric(_) | Material::Interface => {
                     if shape.emission.is_some() {
                         let (name, at) = &scene.material_names[m];
@@ -311,7 +311,7 @@ impl Patches {
                             });
                         }
                         // Each triangle's back faces follow its front ones.
-                        let backs: Vec<Face> = sub.iter().map(back).collect();
+                        let backs: Vec<Face> = sub.iter().map(|f| back(f, shape.two_sided)).collect();
                         fronts.extend(sub);
                         fronts.extend(backs);
                     }
@@ -327,7 +327,7 @@ impl Patches {
                 }
             };
             // Grids: every front face, then every back face.
-            let backs: Vec<Face> = fronts.iter().map(back).collect();
+            let backs: Vec<Face> = fronts.iter().map(|f| back(f, shape.two_sided)).collect();
             faces.extend(fronts);
             faces.extend(backs);
             layouts.push(layout);
@@ -513,9 +513,9 @@ fn zones(radius: f32, size: f32) -> u32 {
     ((count / 2.0).sqrt().ceil().min(1e9) as u32).max(4)
 }
 
-/// The back side of a front face: the same patch, the normal turned, no
-/// emission (emitters emit from their front).
-fn back(f: &Face) -> Face {
+/// The back side of a front face: the same patch, the normal turned,
+/// emitting only for a two-sided emitter.
+fn back(f: &Face, two_sided: bool) -> Face {
     let mut corners = f.corners;
     // A triangle's three corners turn and its fourth repeats the last
     // again (the form factor reads the first three).
@@ -525,7 +525,8 @@ fn back(f: &Face) -> Face {
     } else {
         corners.reverse();
     }
-    Face { normal: -f.normal, emission: Rgb::ZERO, corners, ..*f }
+    let emission = if two_sided { f.emission } else { Rgb::ZERO };
+    Face { normal: -f.normal, emission, corners, ..*f }
 }
 
 /// The n^2 triangles of a triangle cut n times along each edge: lattice

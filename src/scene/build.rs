@@ -8,27 +8,31 @@
 //! looked up in toml's spanned document tree.
 
 use super::desc::{
-    CameraDesc, LightDesc, MaterialDesc, Matrix, MediumDesc, RotateDesc, ScaleDesc, SceneDesc, ShapeDesc, V3,
+    CameraDesc, LightDesc, MaterialDesc, Matrix, MediumDesc, RotateDesc, ScaleDesc, SceneDesc, ShapeDesc, TextureDesc,
+    V3,
 };
 use super::mesh::{self, MeshParts};
 use super::obj::load_obj;
 use super::settings::{
     Overrides, apply_overrides, photon_settings, radiosity_settings, render_settings, sppm_settings,
 };
+use super::subdivision;
 use super::validate::{Ctx, Key, locate, refine_unknown_key};
 use super::{Scene, Shape};
 use crate::accel::Accel;
 use crate::camera::Camera;
 use crate::error::{Error, Location, Result};
+use crate::imagefile::{self, Encoding};
 use crate::light::{Light, LightContext};
 use crate::material::dipole::{self, DipoleRgb};
 use crate::material::microfacet::Beckmann;
 use crate::material::{CookTorrance, Dielectric, Diffuse, FresnelModel, Material, Measured, Mirror, Subsurface, Ward};
-use crate::math::{Mat3, Mat4, Vec3};
+use crate::math::{Mat3, Mat4, Vec2, Vec3};
 use crate::medium::{DensityGrid, GridMedium, HenyeyGreenstein, Homogeneous, Medium};
 use crate::sampling::Discrete;
 use crate::settings::{ImageSettings, IntegratorKind, Settings};
 use crate::shape::{Geometry, Quad, Sphere};
+use crate::texture::{ImageTexture, Wrap};
 use std::collections::BTreeMap;
 use std::path::Path;
 use toml::de::DeTable;
@@ -111,7 +115,7 @@ pub fn parse(path: &Path, text: &str, overrides: &Overrides) -> Result<Loaded> {
     Ok(loaded)
 }
 
-/// The files a scene names (meshes, grids, measured materials), relative
+/// The files a scene names (meshes, grids, measured materials, textures), relative
 /// to its folder, in the file's order.
 fn referenced_files(desc: &SceneDesc) -> Vec<&str> {
     let mut files = Vec::new();
@@ -124,6 +128,9 @@ fn referenced_files(desc: &SceneDesc) -> Vec<&str> {
         if let MaterialDesc::Measured { file } = m {
             files.push(file.as_str());
         }
+    }
+    for t in desc.textures.values() {
+        files.push(t.file.as_str());
     }
     for s in &desc.shapes {
         if let ShapeDesc::Mesh { file, .. } = s {
@@ -182,6 +189,8 @@ fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Loaded> {
     };
     let materials_by_name = materials(ctx, &desc.materials)?;
     let materials = material_list(ctx, &desc.materials, dir)?;
+    let textures = texture_list(ctx, &desc.textures, dir)?;
+    let material_textures = material_textures(ctx, &desc.materials, &desc.textures)?;
     if desc.shapes.is_empty() {
         return Err(ctx.err(&[], "the scene has no [[shapes]]: at least one is required"));
     }
@@ -243,6 +252,8 @@ fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Loaded> {
         image: render.image,
         camera,
         materials,
+        textures,
+        material_textures,
         material_names: desc.materials.keys().map(|name| (name.clone(), material_location(ctx, name))).collect(),
         shapes,
         geometry,
@@ -261,6 +272,16 @@ fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Loaded> {
         accel,
     };
     scene.place_media();
+    // One medium per light: a two-sided emitter must face the same
+    // medium from both sides.
+    for (i, shape) in scene.shapes.iter().enumerate() {
+        if shape.two_sided && shape.closed && shape.inside != shape.outside {
+            return Err(ctx.err(
+                &[Key::Name("shapes"), Key::Index(i), Key::Name("two_sided")],
+                "a two-sided emitter must have the same medium inside and out",
+            ));
+        }
+    }
     let sppm = sppm_settings(ctx, &desc.sppm, scene.bounds)?;
     let radiosity = radiosity_settings(ctx, &desc.radiosity, scene.bounds, render.sampling.seed)?;
     let settings = Settings {
@@ -328,7 +349,7 @@ fn shape_list(
             return Err(ctx.err(&at("emission"), "an interface is no surface and cannot emit"));
         }
         let light = emission.map(|e| {
-            lights.push(Light::Area { shape: i as u32, emission: e });
+            lights.push(Light::Area { shape: i as u32, emission: e, two_sided: sd.two_sided() });
             (lights.len() - 1) as u32
         });
         let g = shape_geometry(ctx, i, sd, dir, warnings)?;
@@ -354,6 +375,7 @@ fn shape_list(
         shapes.push(Shape {
             material,
             emission,
+            two_sided: sd.two_sided() && emission.is_some(),
             light,
             closed: orientation.is_some(),
             outward: orientation.unwrap_or(1.0),
@@ -498,13 +520,73 @@ fn materials(ctx: &Ctx, descs: &BTreeMap<String, MaterialDesc>) -> Result<BTreeM
 }
 
 /// The materials, in the order of [`materials`]' indices.
+/// The `[textures]` in name order, their images read.
+fn texture_list(ctx: &Ctx, descs: &BTreeMap<String, TextureDesc>, dir: &Path) -> Result<Vec<ImageTexture>> {
+    descs
+        .iter()
+        .map(|(name, d)| {
+            let at = |key| [Key::Name("textures"), Key::Name(name.as_str()), Key::Name(key)];
+            let encoding = match d.encoding.as_str() {
+                "srgb" => Encoding::Srgb,
+                "linear" => Encoding::Linear,
+                other => match other.strip_prefix("gamma").map(|g| g.trim().parse::<f32>()) {
+                    Some(Ok(g)) if g > 0.0 && g.is_finite() => Encoding::Gamma(g),
+                    _ => {
+                        return Err(ctx.err(
+                            &at("encoding"),
+                            format!("must be \"srgb\", \"linear\" or \"gamma G\" with G > 0, not \"{other}\""),
+                        ));
+                    }
+                },
+            };
+            let wrap = ctx.one_of(
+                &at("wrap"),
+                &d.wrap,
+                &[("repeat", Wrap::Repeat), ("clamp", Wrap::Clamp), ("black", Wrap::Black)],
+                &[],
+            )?;
+            let path = dir.join(&d.file);
+            let image = imagefile::read_texture(&path, encoding).map_err(|e| ctx.err(&at("file"), e.to_string()))?;
+            let mut t = ImageTexture::new(image);
+            t.scale = ctx.color(&at("scale"), d.scale)?;
+            t.uv_scale = Vec2::new(ctx.finite(&at("uscale"), d.uscale)?, ctx.finite(&at("vscale"), d.vscale)?);
+            t.uv_offset = Vec2::new(ctx.finite(&at("udelta"), d.udelta)?, ctx.finite(&at("vdelta"), d.vdelta)?);
+            t.wrap = wrap;
+            t.invert = d.invert;
+            Ok(t)
+        })
+        .collect()
+}
+
+/// Each material's texture (by index into the `[textures]` in name
+/// order), for the materials that have an albedo to replace.
+fn material_textures(
+    ctx: &Ctx,
+    descs: &BTreeMap<String, MaterialDesc>,
+    textures: &BTreeMap<String, TextureDesc>,
+) -> Result<Vec<Option<u32>>> {
+    descs
+        .iter()
+        .map(|(name, d)| {
+            let (MaterialDesc::Diffuse { texture, .. } | MaterialDesc::CookTorrance { texture, .. }) = d else {
+                return Ok(None);
+            };
+            let Some(t) = texture else { return Ok(None) };
+            let at = [Key::Name("materials"), Key::Name(name.as_str()), Key::Name("texture")];
+            let index =
+                textures.keys().position(|k| k == t).ok_or_else(|| ctx.err(&at, format!("unknown texture \"{t}\"")))?;
+            Ok(Some(index as u32))
+        })
+        .collect()
+}
+
 fn material_list(ctx: &Ctx, descs: &BTreeMap<String, MaterialDesc>, dir: &Path) -> Result<Vec<Material>> {
     descs
         .iter()
         .map(|(name, d)| {
             let at = |key| [Key::Name("materials"), Key::Name(name.as_str()), Key::Name(key)];
             Ok(match d {
-                MaterialDesc::Diffuse { albedo } => {
+                MaterialDesc::Diffuse { albedo, .. } => {
                     Material::Diffuse(Diffuse { albedo: ctx.reflectance(&at("albedo"), *albedo)? })
                 }
                 MaterialDesc::Mirror { reflectance } => {
@@ -520,7 +602,7 @@ fn material_list(ctx: &Ctx, descs: &BTreeMap<String, MaterialDesc>, dir: &Path) 
                         &[],
                     )?,
                 }),
-                MaterialDesc::CookTorrance { albedo, specular, roughness, ior } => {
+                MaterialDesc::CookTorrance { albedo, specular, roughness, ior, .. } => {
                     Material::CookTorrance(CookTorrance {
                         albedo: ctx.reflectance(&at("albedo"), *albedo)?,
                         specular: ctx.reflectance(&at("specular"), *specular)?,
@@ -636,7 +718,7 @@ fn shape_geometry(ctx: &Ctx, i: usize, sd: &ShapeDesc, dir: &Path, warnings: &mu
             }
             Geometry::Mesh(mesh)
         }
-        ShapeDesc::Triangles { positions, indices, normals, transform, .. } => {
+        ShapeDesc::Triangles { positions, indices, normals, uvs, subdivision, transform, .. } => {
             let (m, linear) = general(ctx, &at("transform"), transform.as_ref(), Mat4::IDENTITY, Mat3::IDENTITY)?;
             if indices.len() % 3 != 0 {
                 return Err(ctx.err(&at("indices"), format!("{} indices are not whole triangles", indices.len())));
@@ -648,10 +730,30 @@ fn shape_geometry(ctx: &Ctx, i: usize, sd: &ShapeDesc, dir: &Path, warnings: &mu
                     format!("{} normals for {} positions (one each, or none)", normals.len(), positions.len()),
                 ));
             }
+            let uvs = uvs.as_deref().unwrap_or_default();
+            if !uvs.is_empty() && uvs.len() != positions.len() {
+                return Err(ctx.err(
+                    &at("uvs"),
+                    format!("{} texture coordinates for {} positions (one each, or none)", uvs.len(), positions.len()),
+                ));
+            }
             let parts = MeshParts {
                 positions: positions.iter().map(|&p| Vec3::from(p)).collect(),
                 normals: normals.iter().map(|&n| Vec3::from(n)).collect(),
                 triangles: indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
+                uvs: uvs.iter().map(|&uv| Vec2::from(uv)).collect(),
+            };
+            let parts = match subdivision {
+                Some(levels) => {
+                    if !parts.normals.is_empty() || !parts.uvs.is_empty() {
+                        warnings.push(format!(
+                            "shapes[{i}]: a subdivision surface has its own normals and no texture coordinates \
+                             (the ones given are not used)"
+                        ));
+                    }
+                    subdivision::loop_subdivide(&parts, *levels).map_err(|msg| ctx.err(&at("subdivision"), msg))?
+                }
+                None => parts,
             };
             let (mesh, bad) = mesh::place(parts, m, linear).map_err(|msg| ctx.err(&at("indices"), msg))?;
             if bad > 0 {

@@ -32,6 +32,9 @@ pub struct SceneDesc {
     /// `[materials.NAME]`.
     #[serde(default)]
     pub materials: BTreeMap<String, MaterialDesc>,
+    /// `[textures.NAME]`.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub textures: BTreeMap<String, TextureDesc>,
     /// `[media.NAME]`.
     #[serde(default)]
     pub media: BTreeMap<String, MediumDesc>,
@@ -292,6 +295,8 @@ pub enum MaterialDesc {
         /// Reflectance.
         #[serde(default = "grey80")]
         albedo: V3,
+        /// A texture from `[textures]` whose colour replaces `albedo`.
+        texture: Option<String>,
     },
     /// Perfect specular reflection.
     Mirror {
@@ -325,6 +330,8 @@ pub enum MaterialDesc {
         /// Index of refraction of the Fresnel term.
         #[serde(default = "ior15")]
         ior: f32,
+        /// A texture from `[textures]` whose colour replaces `albedo`.
+        texture: Option<String>,
     },
     /// Ward 1992 anisotropic lobe.
     Ward {
@@ -407,6 +414,48 @@ pub enum MediumDesc {
     },
 }
 
+/// `[textures.NAME]`: an image looked up at a surface's texture
+/// coordinates.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TextureDesc {
+    /// The image file (PNG, JPEG, TGA, EXR or PFM), relative to the scene file.
+    pub file: String,
+    /// Multiplies every value.
+    #[serde(default = "white")]
+    pub scale: V3,
+    /// s = uscale u + udelta.
+    #[serde(default = "one")]
+    pub uscale: f32,
+    /// t = vscale v + vdelta.
+    #[serde(default = "one")]
+    pub vscale: f32,
+    /// Offset of s.
+    #[serde(default)]
+    pub udelta: f32,
+    /// Offset of t.
+    #[serde(default)]
+    pub vdelta: f32,
+    /// "repeat", "clamp" or "black": what lies past the image's edges.
+    #[serde(default = "repeat")]
+    pub wrap: String,
+    /// "srgb", "linear" or "gamma G": how 8- and 16-bit codes become
+    /// linear values (float images are linear).
+    #[serde(default = "srgb")]
+    pub encoding: String,
+    /// The value is 1 minus the scaled texel.
+    #[serde(default)]
+    pub invert: bool,
+}
+
+fn repeat() -> String {
+    "repeat".into()
+}
+
+fn srgb() -> String {
+    "srgb".into()
+}
+
 /// `[[shapes]]`. The common keys (`material`, `emission`, `interior`) are
 /// spelled out in each variant because serde cannot deny unknown keys
 /// across a flattened struct.
@@ -423,6 +472,9 @@ pub enum ShapeDesc {
         material: String,
         /// Emitted radiance (front side).
         emission: Option<V3>,
+        /// Whether the emission leaves both sides.
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        two_sided: bool,
         /// Medium inside.
         interior: Option<String>,
     },
@@ -438,6 +490,9 @@ pub enum ShapeDesc {
         material: String,
         /// Emitted radiance (front side).
         emission: Option<V3>,
+        /// Whether the emission leaves both sides.
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        two_sided: bool,
         /// Medium inside.
         interior: Option<String>,
     },
@@ -459,6 +514,9 @@ pub enum ShapeDesc {
         material: String,
         /// Emitted radiance (front side).
         emission: Option<V3>,
+        /// Whether the emission leaves both sides.
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        two_sided: bool,
         /// Medium inside.
         interior: Option<String>,
     },
@@ -471,12 +529,21 @@ pub enum ShapeDesc {
         indices: Vec<u32>,
         /// Vertex normals (one per position), for smooth shading.
         normals: Option<Vec<V3>>,
+        /// Texture coordinates (one per position).
+        uvs: Option<Vec<[f32; 2]>>,
+        /// Loop subdivision levels: the triangles are a control mesh,
+        /// refined this many times and moved to the smooth limit surface
+        /// (whose normals replace `normals`).
+        subdivision: Option<u32>,
         /// A placement of the positions.
         transform: Option<Matrix>,
         /// Material name.
         material: String,
         /// Emitted radiance (front side).
         emission: Option<V3>,
+        /// Whether the emission leaves both sides.
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        two_sided: bool,
         /// Medium inside.
         interior: Option<String>,
     },
@@ -495,6 +562,17 @@ impl ShapeDesc {
             | ShapeDesc::Quad { material, emission, interior, .. }
             | ShapeDesc::Mesh { material, emission, interior, .. }
             | ShapeDesc::Triangles { material, emission, interior, .. } => (material, *emission, interior.as_deref()),
+        }
+    }
+
+    /// Whether its emission leaves both sides.
+    #[must_use]
+    pub fn two_sided(&self) -> bool {
+        match self {
+            ShapeDesc::Sphere { two_sided, .. }
+            | ShapeDesc::Quad { two_sided, .. }
+            | ShapeDesc::Mesh { two_sided, .. }
+            | ShapeDesc::Triangles { two_sided, .. } => *two_sided,
         }
     }
 }

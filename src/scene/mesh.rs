@@ -3,12 +3,12 @@
 //! the front side kept where the source put it, vertex normals kept
 //! where every vertex has one and repaired where one is unusable.
 
-use crate::math::{Mat3, Mat4, Vec3};
+use crate::math::{Mat3, Mat4, Vec2, Vec3};
 use crate::shape::Mesh;
 
-/// A mesh as its source lists it: positions, optional vertex normals
-/// (one per position, or none), and three vertex indices per triangle
-/// (counter-clockwise seen from the front).
+/// A mesh as its source lists it: positions, optional vertex normals and
+/// texture coordinates (one per position, or none), and three vertex
+/// indices per triangle (counter-clockwise seen from the front).
 #[derive(Debug, Clone, Default)]
 pub struct MeshParts {
     /// Vertex positions.
@@ -17,6 +17,8 @@ pub struct MeshParts {
     pub normals: Vec<Vec3>,
     /// Triangles' vertex indices.
     pub triangles: Vec<[u32; 3]>,
+    /// Texture coordinates: one per position, or empty.
+    pub uvs: Vec<Vec2>,
 }
 
 /// Place `parts` by `m` (normals by the inverse transpose of its linear
@@ -57,7 +59,14 @@ pub fn place(parts: MeshParts, m: Mat4, linear: Mat3) -> Result<(Mesh, usize), S
         triangles.push(if flip { [a, c, b] } else { [a, b, c] });
     }
     let bad = repair_normals(&positions, &mut normals, &triangles);
-    let mesh = Mesh::new(positions, normals, triangles).ok_or_else(|| "no triangle of non-zero area".to_string())?;
+    let mut mesh =
+        Mesh::new(positions, normals, triangles).ok_or_else(|| "no triangle of non-zero area".to_string())?;
+    if parts.uvs.len() == n {
+        if parts.uvs.iter().any(|uv| !uv.is_finite()) {
+            return Err("a texture coordinate is not a finite number".into());
+        }
+        mesh.uvs = parts.uvs;
+    }
     Ok((mesh, bad))
 }
 

@@ -21,6 +21,7 @@ mod obj;
 pub mod pbrt;
 pub mod ply;
 mod settings;
+pub mod subdivision;
 mod validate;
 
 pub use build::{Loaded, load, parse};
@@ -33,12 +34,14 @@ use crate::color::Rgb;
 use crate::error::Location;
 use crate::light::{Light, LightContext};
 use crate::material::{Material, Shading};
-use crate::math::{Ray, Vec3, spawn_epsilon};
+use crate::math::{Ray, Vec2, Vec3, spawn_epsilon};
 use crate::medium::Medium;
 use crate::sampling::Discrete;
 use crate::sampling::Rng;
 use crate::settings::ImageSettings;
 use crate::shape::{Bounds, Geometry};
+use crate::texture::ImageTexture;
+use std::borrow::Cow;
 use std::path::PathBuf;
 
 /// A shape: geometry, material, and its light if it emits.
@@ -48,6 +51,8 @@ pub struct Shape {
     pub material: u32,
     /// Emitted radiance (front side), if an area light.
     pub emission: Option<Rgb>,
+    /// Whether the emission leaves the back side too.
+    pub two_sided: bool,
     /// Index into [`Scene::lights`] when emissive.
     pub light: Option<u32>,
     /// Whether the surface is closed (a sphere, a closed mesh).
@@ -78,6 +83,9 @@ pub struct Hit {
     pub shape: u32,
     /// Primitive slot (for spawning rays that leave it).
     pub prim: u32,
+    /// Texture coordinates: a quad's (s, t) along its edges, a sphere's
+    /// (phi / 2 pi, 1 - theta / pi) about +z, a mesh's interpolated.
+    pub uv: Vec2,
 }
 
 /// A renderable scene.
@@ -91,6 +99,11 @@ pub struct Scene {
     pub camera: Camera,
     /// Materials, by index.
     pub materials: Vec<Material>,
+    /// Image textures, by index.
+    pub textures: Vec<ImageTexture>,
+    /// Each material's texture, whose colour replaces its albedo at a hit
+    /// (parallel to `materials`).
+    pub material_textures: Vec<Option<u32>>,
     /// Each material's name and where its `type` key stands in the file
     /// (for errors about it).
     pub material_names: Vec<(String, Option<Location>)>,
@@ -180,39 +193,58 @@ impl Scene {
         let h = self.accel.intersect(ray)?;
         let (shape, index) = self.accel.owner(h.prim);
         let p = ray.at(h.t);
-        let (ng, n) = match &self.geometry[shape as usize] {
+        let (ng, n, uv) = match &self.geometry[shape as usize] {
             Geometry::Sphere(s) => {
                 // Normalised: a hit point a few ulps off the surface would
                 // otherwise give a normal shorter than 1, a reflection that
                 // is not unit length, and an error that grows bounce by bounce.
                 let n = ((p - s.center) / s.radius).normalize();
-                (n, n)
+                let phi = n.y.atan2(n.x).rem_euclid(2.0 * std::f32::consts::PI);
+                let uv = Vec2::new(
+                    phi / (2.0 * std::f32::consts::PI),
+                    1.0 - n.z.clamp(-1.0, 1.0).acos() / std::f32::consts::PI,
+                );
+                (n, n, uv)
             }
-            Geometry::Quad(q) => (q.normal, q.normal),
+            Geometry::Quad(q) => (q.normal, q.normal, h.uv),
             Geometry::Mesh(m) => {
                 let ng = m.triangle(index as usize).cross().normalize();
                 // Keep the shading normal on the geometric front side.
                 let ns =
                     m.shading_normal(index as usize, h.uv).map_or(ng, |ns| if ns.dot(ng) < 0.0 { -ns } else { ns });
-                (ng, ns)
+                (ng, ns, m.texture_uv(index as usize, h.uv))
             }
         };
-        Some(Hit { t: h.t, p, shading: Shading { n, ng }, front: ray.dir.dot(ng) < 0.0, shape, prim: h.prim })
+        Some(Hit { t: h.t, p, shading: Shading { n, ng }, front: ray.dir.dot(ng) < 0.0, shape, prim: h.prim, uv })
     }
 
     /// Radiance emitted by the surface at `hit` toward the ray's origin.
     #[must_use]
     pub fn emitted(&self, hit: &Hit) -> Rgb {
-        match self.shapes[hit.shape as usize].emission {
-            Some(le) if hit.front => le,
+        let shape = &self.shapes[hit.shape as usize];
+        match shape.emission {
+            Some(le) if hit.front || shape.two_sided => le,
             _ => Rgb::ZERO,
         }
     }
 
-    /// The material at `hit`.
+    /// The material at `hit`: the shape's, its albedo taken from its
+    /// texture at the hit's texture coordinates where it has one.
     #[must_use]
-    pub fn material(&self, hit: &Hit) -> &Material {
-        &self.materials[self.shapes[hit.shape as usize].material as usize]
+    pub fn material(&self, hit: &Hit) -> Cow<'_, Material> {
+        let m = self.shapes[hit.shape as usize].material as usize;
+        match self.material_textures[m] {
+            Some(t) => Cow::Owned(self.materials[m].with_albedo(self.textures[t as usize].eval(hit.uv))),
+            None => Cow::Borrowed(&self.materials[m]),
+        }
+    }
+
+    /// The mean albedo of material `m` (its texture's mean where it has
+    /// one), for methods that see a surface as large patches.
+    #[must_use]
+    pub fn mean_albedo(&self, m: usize) -> Option<Rgb> {
+        let albedo = self.materials[m].albedo()?;
+        Some(self.material_textures[m].map_or(albedo, |t| self.textures[t as usize].mean().min(Rgb::ONE)))
     }
 
     /// Choose a light by power: (index, probability).
@@ -354,7 +386,9 @@ impl Scene {
         self.light_media = (0..self.lights.len())
             .map(|i| match &self.lights[i] {
                 Light::Area { shape, .. } => {
-                    // The front side emits: outward unless a closed mesh faces in.
+                    // The front side emits: outward unless a closed mesh
+                    // faces in. (A two-sided emitter has the same medium on
+                    // both sides: the loader refuses any other.)
                     let s = &self.shapes[*shape as usize];
                     if s.closed && s.outward < 0.0 { s.inside } else { s.outside }
                 }

@@ -2,7 +2,7 @@
 //! every mesh is (`mesh.rs`).
 
 use super::mesh::{MeshParts, place};
-use crate::math::{Mat3, Mat4, Vec3};
+use crate::math::{Mat3, Mat4, Vec2, Vec3};
 use crate::shape::Mesh;
 use std::path::Path;
 
@@ -24,6 +24,7 @@ pub fn obj_from_bytes(bytes: &[u8], m: Mat4, linear: Mat3) -> std::result::Resul
         .map_err(|e| format!("not a valid OBJ file ({e})"))?;
     let mut parts = MeshParts::default();
     let mut all_have_normals = true;
+    let mut all_have_uvs = true;
     for model in &models {
         let mesh = &model.mesh;
         let base =
@@ -35,6 +36,11 @@ pub fn obj_from_bytes(bytes: &[u8], m: Mat4, linear: Mat3) -> std::result::Resul
         } else {
             all_have_normals = false;
         }
+        if mesh.texcoords.len() == 2 * nverts && nverts > 0 {
+            parts.uvs.extend(mesh.texcoords.chunks_exact(2).map(|t| Vec2::new(t[0], t[1])));
+        } else {
+            all_have_uvs = false;
+        }
         for tri in mesh.indices.chunks_exact(3) {
             if tri.iter().any(|&i| i as usize >= nverts) {
                 return Err("face refers to a vertex that does not exist".into());
@@ -44,6 +50,9 @@ pub fn obj_from_bytes(bytes: &[u8], m: Mat4, linear: Mat3) -> std::result::Resul
     }
     if !all_have_normals {
         parts.normals.clear();
+    }
+    if !all_have_uvs {
+        parts.uvs.clear();
     }
     place(parts, m, linear).map_err(|e| if e.starts_with("no triangle") { format!("the OBJ file has {e}") } else { e })
 }

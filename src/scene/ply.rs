@@ -6,7 +6,7 @@
 //! mesh is (`mesh.rs`).
 
 use super::mesh::{MeshParts, place};
-use crate::math::{Mat3, Mat4, Vec3};
+use crate::math::{Mat3, Mat4, Vec2, Vec3};
 use crate::shape::Mesh;
 use ply_rs_bw::parser::{Parser, Reader};
 use ply_rs_bw::ply::{Property, PropertyAccess, PropertyAccessResult};
@@ -19,6 +19,9 @@ struct Vertex {
     n: [f32; 3],
     /// Which of nx, ny, nz were given (bits 0 to 2).
     has_n: u8,
+    uv: [f32; 2],
+    /// Which of the texture coordinates were given (bits 0 and 1).
+    has_uv: u8,
 }
 
 impl PropertyAccess for Vertex {
@@ -35,6 +38,9 @@ impl PropertyAccess for Vertex {
             "nx" => (self.n[0], self.has_n) = (v, self.has_n | 1),
             "ny" => (self.n[1], self.has_n) = (v, self.has_n | 2),
             "nz" => (self.n[2], self.has_n) = (v, self.has_n | 4),
+            // The names PLY writers give texture coordinates.
+            "u" | "s" | "texture_u" | "texture_s" => (self.uv[0], self.has_uv) = (v, self.has_uv | 1),
+            "v" | "t" | "texture_v" | "texture_t" => (self.uv[1], self.has_uv) = (v, self.has_uv | 2),
             _ => return PropertyAccessResult::Ignored,
         }
         PropertyAccessResult::Set
@@ -108,6 +114,9 @@ pub fn parts_from_bytes(bytes: &[u8]) -> Result<(MeshParts, usize), String> {
     let mut parts = MeshParts { positions: vertices.iter().map(|v| Vec3::from(v.p)).collect(), ..MeshParts::default() };
     if vertices.iter().all(|v| v.has_n == 7) {
         parts.normals = vertices.iter().map(|v| Vec3::from(v.n)).collect();
+    }
+    if vertices.iter().all(|v| v.has_uv == 3) {
+        parts.uvs = vertices.iter().map(|v| Vec2::from(v.uv)).collect();
     }
     let mut fanned = 0;
     for f in faces {

@@ -109,8 +109,13 @@ intensity = [3.14159265, 3.14159265, 3.14159265]
 /// albedo `rho`, radiance le / (1 - rho) everywhere) rendered by
 /// `integrator` at `size` x `size` with `spp` and `seed`.
 pub fn furnace_box(integrator: &str, size: u32, spp: u32, seed: u64, le: f64, rho: f64) -> Loaded {
+    scene(&furnace_text(integrator, size, spp, seed, le, rho))
+}
+
+/// The scene text of [`furnace_box`], for tests that add to it.
+pub fn furnace_text(integrator: &str, size: u32, spp: u32, seed: u64, le: f64, rho: f64) -> String {
     let faces = furnace_faces(le);
-    scene(&format!(
+    format!(
         r#"
 [render]
 integrator = "{integrator}"
@@ -127,7 +132,7 @@ fov = 90
 type = "diffuse"
 albedo = [{rho}, {rho}, {rho}]
 {faces}"#
-    ))
+    )
 }
 
 /// Two-sided 1e-6 quantile of Student's t with 15 degrees of freedom (by

@@ -11,13 +11,16 @@
 
 use super::params::Params;
 use super::parser::{Arg, Directive, Loc, Param, one_line};
+use super::quadric;
 use super::spectrum::{self, Kind, Spectrum};
 use super::transform;
 use crate::error::Result;
 use crate::scene::desc::{
     CameraDesc, LightDesc, MaterialDesc, MaxDepthDesc, MediumDesc, PhotonsDesc, RadiosityDesc, RenderDesc, ScaleDesc,
-    SceneDesc, ShapeDesc, SppmDesc, V3,
+    SceneDesc, ShapeDesc, SppmDesc, TextureDesc, V3,
 };
+use crate::scene::mesh::MeshParts;
+use crate::scene::subdivision::{MAX_LEVELS, loop_subdivide};
 use glam::{DMat4, DVec3};
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
@@ -41,6 +44,8 @@ struct AreaLight {
     l: DVec3,
     /// pbrt's `power`, if given (W).
     power: Option<f64>,
+    /// Whether both sides emit.
+    two_sided: bool,
     /// Where it was declared.
     loc: Loc,
 }
@@ -97,6 +102,11 @@ struct Converter {
     materials: BTreeMap<String, MaterialDesc>,
     /// pbrt material names to ours.
     named_materials: HashMap<String, String>,
+    /// Our image textures, by our name.
+    textures: BTreeMap<String, TextureDesc>,
+    /// pbrt's image textures (spectrum "imagemap", and "scale" of one by
+    /// a constant) by pbrt's name: ours.
+    image_textures: HashMap<String, String>,
     /// Constant spectrum textures (linear sRGB) and float textures.
     spectrum_textures: HashMap<String, DVec3>,
     float_textures: HashMap<String, f64>,
@@ -152,6 +162,8 @@ pub fn convert(directives: &[Directive], root: &Path, lenient: bool) -> Result<C
         in_world: false,
         materials: BTreeMap::new(),
         named_materials: HashMap::new(),
+        textures: BTreeMap::new(),
+        image_textures: HashMap::new(),
         spectrum_textures: HashMap::new(),
         float_textures: HashMap::new(),
         media: BTreeMap::new(),
@@ -163,7 +175,7 @@ pub fn convert(directives: &[Directive], root: &Path, lenient: bool) -> Result<C
         medium_names: HashMap::new(),
         seed: None,
     };
-    c.materials.insert(DEFAULT_MATERIAL.into(), MaterialDesc::Diffuse { albedo: [0.5; 3] });
+    c.materials.insert(DEFAULT_MATERIAL.into(), MaterialDesc::Diffuse { albedo: [0.5; 3], texture: None });
     for d in directives {
         c.directive(d)?;
     }
@@ -193,6 +205,31 @@ fn numbers<const N: usize>(d: &Directive) -> [f64; N] {
 
 fn v3(v: DVec3) -> V3 {
     [v.x as f32, v.y as f32, v.z as f32]
+}
+
+/// A triangle mesh as a pbrt shape gives it, in its object space.
+struct TriangleSource {
+    /// Points.
+    pts: Vec<DVec3>,
+    /// Three per triangle.
+    indices: Vec<i64>,
+    /// One per point, if given.
+    normals: Option<Vec<DVec3>>,
+    /// Texture coordinates, one per point, if given.
+    uvs: Option<Vec<[f64; 2]>>,
+    /// Loop subdivision levels, for "loopsubdiv".
+    subdivision: Option<u32>,
+}
+
+impl TriangleSource {
+    fn plain(pts: Vec<DVec3>, indices: Vec<i64>, normals: Option<Vec<DVec3>>) -> Self {
+        TriangleSource { pts, indices, normals, uvs: None, subdivision: None }
+    }
+}
+
+/// Whether a shape of the state with `emission` emits from both sides.
+fn two_sided(state: &State, emission: Option<V3>) -> bool {
+    emission.is_some() && state.area.as_ref().is_some_and(|a| a.two_sided)
 }
 
 /// Linear sRGB of a light's spectrum, normalised as pbrt-v4's lights do
@@ -232,6 +269,25 @@ impl Converter {
         let found = super::parser::resolve(rel, here, &self.root);
         let base = super::absolute(if self.root.as_os_str().is_empty() { Path::new(".") } else { &self.root });
         super::relative(&super::absolute(&found), &base).to_string_lossy().into_owned()
+    }
+
+    /// A spectrum parameter, with a file name read as its samples: pbrt
+    /// takes a spectrum's string as one of its built-in names ("metal-Au-eta"),
+    /// or else as a file of wavelength-value pairs.
+    fn spectrum<'a>(&self, p: &Params<'a>, name: &str) -> Result<Option<(Spectrum, &'a Loc)>> {
+        let Some((s, loc)) = p.spectrum(name)? else { return Ok(None) };
+        let Spectrum::Named(n) = &s else { return Ok(Some((s, loc))) };
+        if !n.contains('.') && !n.contains('/') {
+            return Ok(Some((s, loc)));
+        }
+        let here = loc.file.parent().unwrap_or(Path::new("."));
+        let path = super::parser::resolve(n, here, &self.root);
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            loc.err(format!("{}: parameter \"{name}\": cannot read the spectrum file {} ({e})", p.what, path.display()))
+        })?;
+        let pairs = spectrum::parse_spd(&text)
+            .map_err(|e| loc.err(format!("{}: parameter \"{name}\": {}: {e}", p.what, path.display())))?;
+        Ok(Some((Spectrum::Samples(pairs), loc)))
     }
 
     /// Refuse `msg` at `loc`, or (lenient) list it under `kind` once and go on.
@@ -548,7 +604,7 @@ impl Converter {
     /// A reflectance parameter: rgb, a spectrum, a constant, or a
     /// constant texture, as linear sRGB; `default` when absent.
     fn reflectance(&mut self, p: &Params, name: &str, default: DVec3) -> Result<DVec3> {
-        let Some((s, loc)) = p.spectrum(name)? else { return Ok(default) };
+        let Some((s, loc)) = self.spectrum(p, name)? else { return Ok(default) };
         Ok(match s {
             Spectrum::Rgb(rgb) => rgb,
             Spectrum::Constant(x) => DVec3::splat(x),
@@ -571,9 +627,20 @@ impl Converter {
         })
     }
 
+    /// A reflectance parameter that may be an image texture: the colour
+    /// (`default` for a texture) and our texture's name, if it is one.
+    fn albedo(&mut self, p: &Params, name: &str, default: DVec3) -> Result<(DVec3, Option<String>)> {
+        if let Some((Spectrum::Texture(t), _)) = self.spectrum(p, name)?
+            && let Some(ours) = self.image_textures.get(&t)
+        {
+            return Ok((default, Some(ours.clone())));
+        }
+        Ok((self.reflectance(p, name, default)?, None))
+    }
+
     /// A float parameter that may be a float texture.
     fn float_or_texture(&mut self, p: &Params, name: &str, default: f64) -> Result<f64> {
-        match p.spectrum(name)? {
+        match self.spectrum(p, name)? {
             None => Ok(default),
             Some((Spectrum::Constant(x), _)) => Ok(x),
             Some((Spectrum::Texture(t), loc)) => match self.float_textures.get(&t) {
@@ -593,7 +660,7 @@ impl Converter {
     /// An index of refraction: a float, or a named glass (its index at
     /// 550 nm: no dispersion here).
     fn eta(&mut self, p: &Params, name: &str) -> Result<f64> {
-        match p.spectrum(name)? {
+        match self.spectrum(p, name)? {
             None => Ok(1.5),
             Some((Spectrum::Constant(x), _)) => Ok(x),
             Some((Spectrum::Named(n), loc)) => {
@@ -603,6 +670,18 @@ impl Converter {
                     "dispersion",
                     loc,
                     format!("{}: \"{n}\" taken at 550 nm (eta {eta}; no dispersion)", p.what),
+                );
+                Ok(eta)
+            }
+            Some((Spectrum::Samples(v), loc)) => {
+                let eta = spectrum::sample_at(&v, 550.0);
+                if eta.is_nan() || eta <= 0.0 {
+                    return Err(loc.err(format!("{}: parameter \"{name}\": no index at 550 nm", p.what)));
+                }
+                self.approximate(
+                    "dispersion",
+                    loc,
+                    format!("{}: a sampled index taken at 550 nm (eta {eta}; no dispersion)", p.what),
                 );
                 Ok(eta)
             }
@@ -643,10 +722,10 @@ impl Converter {
         let what = p.what.clone();
         let desc = match ty {
             "diffuse" => {
-                let albedo = self.reflectance(p, "reflectance", DVec3::splat(0.5))?;
+                let (albedo, texture) = self.albedo(p, "reflectance", DVec3::splat(0.5))?;
                 // A sampled spectrum's rounding may overshoot 1 a little.
                 let albedo = if albedo.max_element() <= 1.001 { albedo.min(DVec3::ONE) } else { albedo };
-                MaterialDesc::Diffuse { albedo: v3(albedo) }
+                MaterialDesc::Diffuse { albedo: v3(albedo), texture }
             }
             "dielectric" | "thindielectric" => {
                 let ior = self.eta(p, "eta")? as f32;
@@ -660,14 +739,7 @@ impl Converter {
                 MaterialDesc::Dielectric { ior, tint: v3(tint), fresnel: "exact".into() }
             }
             "conductor" => {
-                let f0 = if p.has("reflectance") {
-                    if p.has("eta") || p.has("k") {
-                        return Err(p.loc.err(format!("{what}: \"reflectance\" with \"eta\" or \"k\"")));
-                    }
-                    self.reflectance(p, "reflectance", DVec3::ONE)?.clamp(DVec3::ZERO, DVec3::splat(0.9999))
-                } else {
-                    self.conductor_f0(p)?
-                };
+                let f0 = self.conductor_f0(p, "")?;
                 match self.alpha(p, "")? {
                     None => {
                         self.approximate(
@@ -694,12 +766,13 @@ impl Converter {
                             specular: v3(f0),
                             roughness: alpha.clamp(1e-3, 1.0) as f32,
                             ior: 1e4,
+                            texture: None,
                         }
                     }
                 }
             }
             "coateddiffuse" => {
-                let albedo = self.reflectance(p, "reflectance", DVec3::splat(0.5))?;
+                let (albedo, texture) = self.albedo(p, "reflectance", DVec3::splat(0.5))?;
                 let alpha = self.alpha(p, "")?.unwrap_or(1e-3);
                 let ior = self.eta(p, "eta")? as f32;
                 for ignored in ["thickness", "albedo", "g", "maxdepth", "nsamples"] {
@@ -715,7 +788,68 @@ impl Converter {
                     specular: [1.0; 3],
                     roughness: alpha.clamp(1e-3, 1.0) as f32,
                     ior: ior.max(1.0001),
+                    texture,
                 }
+            }
+            "coatedconductor" => {
+                // A clear coat of index eta over the conductor: at normal
+                // incidence the coat reflects F_c and passes (1 - F_c)^2 of
+                // what the metal reflects (one round trip), so one glossy
+                // lobe of F_c + (1 - F_c)^2 F0, as rough as the rougher of
+                // the two.
+                let f0 = self.conductor_f0(p, "conductor.")?;
+                let eta = self.eta(p, "interface.eta")?;
+                let fc = ((eta - 1.0) / (eta + 1.0)).powi(2);
+                let specular = DVec3::splat(fc) + (1.0 - fc) * (1.0 - fc) * f0;
+                let a = self.alpha(p, "interface.")?.unwrap_or(0.0).max(self.alpha(p, "conductor.")?.unwrap_or(0.0));
+                for ignored in ["thickness", "albedo", "g", "maxdepth", "nsamples"] {
+                    p.ignore(ignored);
+                }
+                self.approximate(
+                    "coatedconductor",
+                    &p.loc,
+                    format!(
+                        "{what}: coatedconductor as one glossy lobe (cook-torrance, Fresnel held at 1) of the coat's \
+                         and the metal's reflectance at normal incidence, as rough as the rougher"
+                    ),
+                );
+                if a < 1e-3 {
+                    MaterialDesc::Mirror { reflectance: v3(specular) }
+                } else {
+                    MaterialDesc::CookTorrance {
+                        albedo: [0.0; 3],
+                        specular: v3(specular),
+                        roughness: a.clamp(1e-3, 1.0) as f32,
+                        ior: 1e4,
+                        texture: None,
+                    }
+                }
+            }
+            "mix" => {
+                // pbrt picks one of the two per shading point with
+                // probability `amount` for the second; here the likelier.
+                let names = p.strings("materials")?.unwrap_or_default();
+                let amount = self.float_or_texture(p, "amount", 0.5)?;
+                let [a, b] = names.as_slice() else {
+                    return Err(p.loc.err(format!("{what}: \"materials\" must name two materials")));
+                };
+                let pick = if amount > 0.5 { b } else { a };
+                let ours = self
+                    .named_materials
+                    .get(pick)
+                    .cloned()
+                    .ok_or_else(|| p.loc.err(format!("{what}: no material named \"{pick}\"")))?;
+                let msg = format!("{what}: a mix of \"{a}\" and \"{b}\" (amount {amount}) rendered as \"{pick}\"");
+                self.unsupported(&p.loc, "mix", msg)?;
+                self.unused(p)?;
+                return Ok(ours);
+            }
+            "diffusetransmission" => {
+                let albedo = self.reflectance(p, "reflectance", DVec3::splat(0.25))?;
+                let msg = format!("{what}: diffuse transmission is not rendered (its reflectance only)");
+                self.unsupported(&p.loc, "diffusetransmission", msg)?;
+                p.ignore_all();
+                MaterialDesc::Diffuse { albedo: v3(albedo.min(DVec3::ONE)), texture: None }
             }
             "measured" => {
                 let file = p.string("filename", "")?;
@@ -723,7 +857,7 @@ impl Converter {
                     let msg =
                         format!("{what}: \"{file}\" is not a MERL .binary file (the only measured data read here)");
                     self.unsupported(&p.loc, "measured", msg)?;
-                    MaterialDesc::Diffuse { albedo: [0.5; 3] }
+                    MaterialDesc::Diffuse { albedo: [0.5; 3], texture: None }
                 } else {
                     MaterialDesc::Measured { file: self.file_ref(&p.loc, &file) }
                 }
@@ -733,7 +867,7 @@ impl Converter {
                 let msg = format!("{what}: material \"{other}\" has no equivalent here (rendered grey diffuse)");
                 self.unsupported(&p.loc, other, msg)?;
                 p.ignore_all();
-                MaterialDesc::Diffuse { albedo: [0.5; 3] }
+                MaterialDesc::Diffuse { albedo: [0.5; 3], texture: None }
             }
         };
         Ok(self.add_material(name, desc))
@@ -741,9 +875,18 @@ impl Converter {
 
     /// A conductor's F0 from "eta" and "k" (named metals or constants;
     /// copper by default).
-    fn conductor_f0(&mut self, p: &Params) -> Result<DVec3> {
-        let eta = p.spectrum("eta")?;
-        let k = p.spectrum("k")?;
+    fn conductor_f0(&mut self, p: &Params, prefix: &str) -> Result<DVec3> {
+        if p.has(&format!("{prefix}reflectance")) {
+            if p.has(&format!("{prefix}eta")) || p.has(&format!("{prefix}k")) {
+                return Err(p
+                    .loc
+                    .err(format!("{}: \"{prefix}reflectance\" with \"{prefix}eta\" or \"{prefix}k\"", p.what)));
+            }
+            let r = self.reflectance(p, &format!("{prefix}reflectance"), DVec3::ONE)?;
+            return Ok(r.clamp(DVec3::ZERO, DVec3::splat(0.9999)));
+        }
+        let eta = self.spectrum(p, &format!("{prefix}eta"))?;
+        let k = self.spectrum(p, &format!("{prefix}k"))?;
         let metal = |s: &Option<(Spectrum, &Loc)>, suffix: &str| match s {
             Some((Spectrum::Named(n), _)) => {
                 n.strip_prefix("metal-").and_then(|m| m.strip_suffix(suffix)).map(String::from)
@@ -760,13 +903,26 @@ impl Converter {
             (Some((Spectrum::Constant(e), _)), Some((Spectrum::Constant(kk), _))) => {
                 Ok(DVec3::splat(spectrum::conductor_f0(*e, *kk)))
             }
+            (
+                Some((e @ (Spectrum::Samples(_) | Spectrum::Constant(_)), _)),
+                Some((kk @ (Spectrum::Samples(_) | Spectrum::Constant(_)), _)),
+            ) => {
+                let pairs = |s: &Spectrum| match s {
+                    Spectrum::Samples(v) => v.clone(),
+                    Spectrum::Constant(x) => vec![(360.0, *x), (830.0, *x)],
+                    _ => Vec::new(),
+                };
+                // A saturated metal (gold) lies a little outside sRGB: its
+                // red is held below 1.
+                Ok(spectrum::sampled_conductor_f0(&pairs(e), &pairs(kk)).clamp(DVec3::ZERO, DVec3::splat(0.9999)))
+            }
             (Some((Spectrum::Rgb(e), _)), Some((Spectrum::Rgb(kk), _))) => Ok(DVec3::new(
                 spectrum::conductor_f0(e.x, kk.x),
                 spectrum::conductor_f0(e.y, kk.y),
                 spectrum::conductor_f0(e.z, kk.z),
             )),
             _ => Err(p.loc.err(format!(
-                "{}: \"eta\" and \"k\" must name the same metal (metal-Cu, -Au, -Ag, -Al) or both be numbers",
+                "{}: \"eta\" and \"k\" must name the same metal (metal-Cu, -Au, -Ag, -Al), or be numbers or spectra",
                 p.what
             ))),
         }
@@ -796,6 +952,8 @@ impl Converter {
         let (name, kind, class) = (str_arg(d, 0).to_string(), str_arg(d, 1), str_arg(d, 2).to_string());
         let defaults = self.defaults("texture");
         let p = Params::new(format!("Texture \"{name}\""), d.loc.clone(), &d.params, &defaults);
+        // A name defined again means the new texture from here on.
+        self.image_textures.remove(&name);
         match (kind, class.as_str()) {
             ("spectrum" | "color", "constant") => {
                 let v = self.reflectance(&p, "value", DVec3::ONE)?;
@@ -805,10 +963,76 @@ impl Converter {
                 let v = p.float("value", 1.0)?;
                 self.float_textures.insert(name, v);
             }
+            ("spectrum" | "color", "imagemap") => {
+                let file = p.string("filename", "")?;
+                if file.is_empty() {
+                    return Err(d.loc.err(format!("Texture \"{name}\": no \"string filename\"")));
+                }
+                let mapping = p.string("mapping", "uv")?;
+                if mapping != "uv" {
+                    let msg = format!("Texture \"{name}\": mapping \"{mapping}\" is not read here (uv used)");
+                    self.unsupported(&d.loc, "texture mapping", msg)?;
+                }
+                let wrap = p.string("wrap", "repeat")?;
+                let wrap = match wrap.as_str() {
+                    "repeat" | "clamp" | "black" => wrap,
+                    "octahedralsphere" => {
+                        self.unsupported(
+                            &d.loc,
+                            "octahedral wrap",
+                            format!("Texture \"{name}\": wrap \"{wrap}\" as \"repeat\""),
+                        )?;
+                        "repeat".into()
+                    }
+                    other => return Err(d.loc.err(format!("Texture \"{name}\": unknown wrap \"{other}\""))),
+                };
+                // pbrt's default: sRGB for a PNG, linear for anything else.
+                let png = file.to_ascii_lowercase().ends_with(".png");
+                let encoding = p.string("encoding", if png { "sRGB" } else { "linear" })?;
+                let encoding = match encoding.as_str() {
+                    "sRGB" => "srgb".to_string(),
+                    "linear" => "linear".to_string(),
+                    g if g.starts_with("gamma ") => g.to_string(),
+                    other => return Err(d.loc.err(format!("Texture \"{name}\": unknown encoding \"{other}\""))),
+                };
+                let filter = p.string("filter", "bilinear")?;
+                if filter != "bilinear" {
+                    self.approximate(
+                        "texture filter",
+                        &d.loc,
+                        format!("Texture \"{name}\": filter \"{filter}\" taken as bilinear (no mip-mapping here)"),
+                    );
+                }
+                p.ignore("maxanisotropy");
+                let desc = TextureDesc {
+                    file: self.file_ref(&d.loc, &file),
+                    scale: [p.float("scale", 1.0)? as f32; 3],
+                    uscale: p.float("uscale", 1.0)? as f32,
+                    vscale: p.float("vscale", 1.0)? as f32,
+                    udelta: p.float("udelta", 0.0)? as f32,
+                    vdelta: p.float("vdelta", 0.0)? as f32,
+                    wrap,
+                    encoding,
+                    invert: p.bool("invert", false)?,
+                };
+                self.add_texture(name, desc);
+            }
             ("spectrum" | "color", "scale") => {
-                let t = self.reflectance(&p, "tex", DVec3::ONE)?;
+                let image = match self.spectrum(&p, "tex")? {
+                    Some((Spectrum::Texture(t), _)) => {
+                        self.image_textures.get(&t).and_then(|ours| self.textures.get(ours)).cloned()
+                    }
+                    _ => None,
+                };
                 let s = self.float_or_texture(&p, "scale", 1.0)?;
-                self.spectrum_textures.insert(name, t * s);
+                if let Some(mut desc) = image {
+                    // An image scaled by a constant is that image, scaled.
+                    desc.scale = desc.scale.map(|c| c * s as f32);
+                    self.add_texture(name, desc);
+                } else {
+                    let t = self.reflectance(&p, "tex", DVec3::ONE)?;
+                    self.spectrum_textures.insert(name, t * s);
+                }
             }
             ("float", "scale") => {
                 let t = self.float_or_texture(&p, "tex", 1.0)?;
@@ -842,6 +1066,21 @@ impl Converter {
         self.unused(&p)
     }
 
+    /// Add `desc` as our texture for pbrt's texture `name` (a later
+    /// definition of the name takes over, as in pbrt).
+    fn add_texture(&mut self, name: String, desc: TextureDesc) {
+        let base = sanitize(&name);
+        let mut ours = base.clone();
+        let mut n = 2;
+        while self.textures.contains_key(&ours) {
+            ours = format!("{base}-{n}");
+            n += 1;
+        }
+        self.textures.insert(ours.clone(), desc);
+        self.spectrum_textures.remove(&name);
+        self.image_textures.insert(name, ours);
+    }
+
     fn medium(&mut self, d: &Directive) -> Result<()> {
         let name = str_arg(d, 0).to_string();
         let defaults = self.defaults("medium");
@@ -866,7 +1105,7 @@ impl Converter {
         let sigma_s = self.reflectance(&p, "sigma_s", DVec3::ONE)?;
         let scale = p.float("scale", 1.0)?;
         let g = p.float("g", 0.0)?;
-        if let Some((le, loc)) = p.spectrum("Le")?
+        if let Some((le, loc)) = self.spectrum(&p, "Le")?
             && illuminant_rgb(&le, loc, &p.what)? != DVec3::ZERO
             && p.float("Lescale", 1.0)? != 0.0
         {
@@ -978,7 +1217,7 @@ impl Converter {
     /// A light's spectrum `name` as pbrt-v4 normalises it (the colour
     /// space's illuminant, white, when absent).
     fn light_rgb(&mut self, p: &Params, name: &str) -> Result<DVec3> {
-        match p.spectrum(name)? {
+        match self.spectrum(p, name)? {
             None => Ok(DVec3::ONE),
             Some((s, loc)) => illuminant_rgb(&s, loc, &p.what),
         }
@@ -1002,15 +1241,10 @@ impl Converter {
         let rgb = self.light_rgb(&p, "L")?;
         let scale = p.float("scale", 1.0)?;
         let power = p.float("power", -1.0)?;
-        if p.bool("twosided", false)? {
-            self.unsupported(
-                &d.loc,
-                "twosided",
-                "AreaLightSource: two-sided emitters are not rendered (it emits from its front only)".into(),
-            )?;
-        }
+        let two_sided = p.bool("twosided", false)?;
         self.unused(&p)?;
-        self.state.area = Some(AreaLight { l: rgb * scale, power: (power > 0.0).then_some(power), loc: d.loc.clone() });
+        self.state.area =
+            Some(AreaLight { l: rgb * scale, power: (power > 0.0).then_some(power), two_sided, loc: d.loc.clone() });
         Ok(())
     }
 
@@ -1045,7 +1279,9 @@ impl Converter {
                     .into(),
             );
         }
-        Some(v3(area.l * power / (std::f64::consts::PI * mean)))
+        // A two-sided piece spreads the power over both its sides.
+        let sides = if area.two_sided { 2.0 } else { 1.0 };
+        Some(v3(area.l * power / (sides * std::f64::consts::PI * mean)))
     }
 
     fn shape(&mut self, d: &Directive, state: &State) -> Result<()> {
@@ -1088,7 +1324,7 @@ impl Converter {
                         .loc
                         .err("Shape \"sphere\": under a non-uniform scale (an ellipsoid has no equivalent here)"));
                 };
-                if flip && state.area.is_some() {
+                if flip && state.area.as_ref().is_some_and(|a| !a.two_sided) {
                     let msg = "Shape \"sphere\": an emitter facing inward (it emits outward here)".into();
                     self.unsupported(&d.loc, "inward sphere", msg)?;
                 }
@@ -1099,6 +1335,7 @@ impl Converter {
                     radius: r.abs() * s,
                     material,
                     emission,
+                    two_sided: two_sided(state, emission),
                     interior,
                 });
             }
@@ -1111,12 +1348,53 @@ impl Converter {
                     None => return Err(d.loc.err("Shape \"trianglemesh\": no \"integer indices\" (and not 3 points)")),
                 };
                 let normals = p.triples("N", &["normal3"])?;
-                // Texture coordinates, tangents and face indices matter
-                // only to what is not read here (textures).
-                for ignored in ["uv", "S", "faceIndices"] {
+                let uvs = p.pairs("uv")?;
+                // Tangents and face indices matter only to what is not
+                // read here (anisotropy, per-face textures).
+                for ignored in ["S", "faceIndices"] {
                     p.ignore(ignored);
                 }
-                self.triangles(d, &ty, state, (pts, &indices, normals), None, material, interior)?;
+                let source = TriangleSource { uvs, ..TriangleSource::plain(pts, indices, normals) };
+                self.triangles(d, &ty, state, source, None, material, interior)?;
+            }
+            "loopsubdiv" => {
+                let pts =
+                    p.triples("P", &["point3"])?.ok_or_else(|| d.loc.err("Shape \"loopsubdiv\": no \"point3 P\""))?;
+                let indices =
+                    p.ints("indices")?.ok_or_else(|| d.loc.err("Shape \"loopsubdiv\": no \"integer indices\""))?;
+                let levels = p.int("levels", 3)?;
+                let levels = u32::try_from(levels)
+                    .ok()
+                    .filter(|&l| l <= MAX_LEVELS)
+                    .ok_or_else(|| d.loc.err(format!("Shape \"loopsubdiv\": {levels} levels (0 to {MAX_LEVELS})")))?;
+                let source = TriangleSource { subdivision: Some(levels), ..TriangleSource::plain(pts, indices, None) };
+                self.triangles(d, &ty, state, source, None, material, interior)?;
+            }
+            "disk" | "cylinder" => {
+                let radius = p.float("radius", 1.0)?;
+                let phimax = p.float("phimax", 360.0)?.clamp(0.0, 360.0).to_radians();
+                if phimax <= 0.0 {
+                    return Err(d.loc.err(format!("Shape \"{ty}\": phimax must be above 0")));
+                }
+                let (mesh, area) = if ty == "disk" {
+                    let inner = p.float("innerradius", 0.0)?;
+                    let z = p.float("height", 0.0)?;
+                    if !(radius > 0.0 && (0.0..radius).contains(&inner)) {
+                        return Err(d.loc.err(format!("Shape \"disk\": radius {radius}, innerradius {inner}")));
+                    }
+                    (quadric::disk(radius, inner, z, phimax), 0.5 * phimax * (radius * radius - inner * inner))
+                } else {
+                    let (zmin, zmax) = (p.float("zmin", -1.0)?, p.float("zmax", 1.0)?);
+                    let (zmin, zmax) = (zmin.min(zmax), zmin.max(zmax));
+                    if !(radius > 0.0 && zmax > zmin) {
+                        return Err(d.loc.err(format!("Shape \"cylinder\": radius {radius}, z {zmin} to {zmax}")));
+                    }
+                    (quadric::cylinder(radius, zmin, zmax, phimax), (zmax - zmin) * radius * phimax)
+                };
+                let (pts, indices, normals) = mesh;
+                // pbrt-v4 measures a quadric's area in its object space.
+                let source = TriangleSource::plain(pts, indices, normals);
+                self.triangles(d, &ty, state, source, Some(&[area]), material, interior)?;
             }
             "bilinearmesh" => {
                 let pts =
@@ -1182,6 +1460,7 @@ impl Converter {
                             edge_v: v3(v),
                             material: material.clone(),
                             emission,
+                            two_sided: two_sided(state, emission),
                             interior: interior.clone(),
                         });
                     }
@@ -1191,7 +1470,8 @@ impl Converter {
                         &d.loc,
                         "Shape \"bilinearmesh\": patches that are not flat parallelograms (or have normals) are cut into two triangles each".into(),
                     );
-                    self.triangles(d, &ty, state, (pts, &tris, normals), Some(&areas), material, interior)?;
+                    let source = TriangleSource::plain(pts, tris, normals);
+                    self.triangles(d, &ty, state, source, Some(&areas), material, interior)?;
                 }
             }
             "plymesh" => {
@@ -1238,6 +1518,7 @@ impl Converter {
                     transform: (!identity).then(|| matrix_rows(&m)),
                     material,
                     emission,
+                    two_sided: two_sided(state, emission),
                     interior,
                 });
             }
@@ -1261,13 +1542,19 @@ impl Converter {
         d: &Directive,
         ty: &str,
         state: &State,
-        (pts, indices, normals): (Vec<DVec3>, &[i64], Option<Vec<DVec3>>),
+        source: TriangleSource,
         pieces: Option<&[f64]>,
         material: String,
         interior: Option<String>,
     ) -> Result<()> {
+        let TriangleSource { pts, indices, normals, uvs, subdivision } = source;
         if !indices.len().is_multiple_of(3) {
             return Err(d.loc.err(format!("Shape \"{ty}\": {} indices are not whole triangles", indices.len())));
+        }
+        if let Some(uv) = &uvs
+            && uv.len() != pts.len()
+        {
+            return Err(d.loc.err(format!("Shape \"{ty}\": {} uv pairs for {} points", uv.len(), pts.len())));
         }
         if let Some(n) = &normals
             && n.len() != pts.len()
@@ -1304,6 +1591,26 @@ impl Converter {
             self.approximate("degenerate", &d.loc, format!("Shape {ty:?}: no triangle of non-zero area (left out)"));
             return Ok(());
         }
+        // pbrt makes a light of each triangle of the refined mesh.
+        if let Some(levels) = subdivision
+            && state.area.as_ref().is_some_and(|a| a.power.is_some())
+        {
+            let parts = MeshParts {
+                positions: pts.iter().map(|p| p.as_vec3()).collect(),
+                normals: Vec::new(),
+                triangles: out.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
+                uvs: Vec::new(),
+            };
+            let fine = loop_subdivide(&parts, levels).map_err(|e| d.loc.err(format!("Shape \"{ty}\": {e}")))?;
+            areas = fine
+                .triangles
+                .iter()
+                .map(|t| {
+                    let [a, b, c] = t.map(|i| state.ctm.transform_point3(fine.positions[i as usize].as_dvec3()));
+                    0.5 * (b - a).cross(c - a).length()
+                })
+                .collect();
+        }
         let emission = self.emission(state, pieces.unwrap_or(&areas));
         let rows = matrix_rows(&state.ctm);
         let identity = state.ctm == DMat4::IDENTITY;
@@ -1319,9 +1626,12 @@ impl Converter {
             positions: pts.into_iter().map(v3).collect(),
             indices: out,
             normals,
+            uvs: uvs.map(|v| v.into_iter().map(|[u, w]| [u as f32, w as f32]).collect()),
+            subdivision,
             transform: (!identity).then_some(rows),
             material,
             emission,
+            two_sided: two_sided(state, emission),
             interior,
         });
         Ok(())
@@ -1504,6 +1814,7 @@ impl Converter {
             sppm,
             radiosity: RadiosityDesc::default(),
             materials: self.materials,
+            textures: self.textures,
             media: self.media,
             shapes: self.shapes,
             lights: self.lights,

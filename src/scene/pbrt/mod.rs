@@ -9,6 +9,7 @@
 pub mod convert;
 pub mod params;
 pub mod parser;
+pub mod quadric;
 pub mod spectrum;
 pub mod transform;
 

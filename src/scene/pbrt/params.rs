@@ -156,6 +156,21 @@ impl<'a> Params<'a> {
         }
     }
 
+    /// A "string" list, if present.
+    ///
+    /// # Errors
+    /// Another type.
+    pub fn strings(&self, name: &str) -> Result<Option<Vec<String>>> {
+        let Some(p) = self.find(name) else { return Ok(None) };
+        if p.ty != "string" {
+            return Err(self.wrong(p, "strings"));
+        }
+        match &p.values {
+            Values::Strings(v) => Ok(Some(v.clone())),
+            _ => Err(p.loc.err(format!("{}: parameter \"{name}\" needs quoted strings", self.what))),
+        }
+    }
+
     /// A "bool" (`true`, `false`, bare or quoted), or `default`.
     ///
     /// # Errors
@@ -197,6 +212,23 @@ impl<'a> Params<'a> {
             )));
         }
         Ok(Some(v.chunks_exact(3).map(|c| DVec3::new(c[0], c[1], c[2])).collect()))
+    }
+
+    /// A list of 2-vectors ("point2", "vector2", or the old "float"
+    /// pairs texture coordinates were written as).
+    ///
+    /// # Errors
+    /// Another type, or an odd count.
+    pub fn pairs(&self, name: &str) -> Result<Option<Vec<[f64; 2]>>> {
+        let Some(p) = self.find(name) else { return Ok(None) };
+        if !matches!(p.ty.as_str(), "point2" | "vector2" | "float") {
+            return Err(self.wrong(p, "a point2"));
+        }
+        let v = self.numbers(p, "number")?;
+        if v.is_empty() || !v.len().is_multiple_of(2) {
+            return Err(p.loc.err(format!("{}: parameter \"{name}\" has {} numbers, not pairs", self.what, v.len())));
+        }
+        Ok(Some(v.chunks_exact(2).map(|c| [c[0], c[1]]).collect()))
     }
 
     /// One 3-vector (a point's "from", say), or `default`.

@@ -93,19 +93,23 @@ pub fn blackbody_rgb(t: f64) -> DVec3 {
     xyz_to_srgb(xyz / xyz.y).max(DVec3::ZERO)
 }
 
+/// A sampled spectrum's value at `l` nm: linear between samples, zero
+/// outside them.
+#[must_use]
+pub fn sample_at(samples: &[(f64, f64)], l: f64) -> f64 {
+    let k = samples.partition_point(|s| s.0 <= l);
+    if k == 0 || k == samples.len() {
+        return if samples.last().is_some_and(|s| s.0 == l) { samples[samples.len() - 1].1 } else { 0.0 };
+    }
+    let ((l0, v0), (l1, v1)) = (samples[k - 1], samples[k]);
+    v0 + (v1 - v0) * (l - l0) / (l1 - l0)
+}
+
 /// Linear sRGB of a sampled spectrum (linear between samples, zero
 /// outside them).
 #[must_use]
 pub fn samples_rgb(samples: &[(f64, f64)], kind: Kind) -> DVec3 {
-    let at = |l: f64| {
-        let k = samples.partition_point(|s| s.0 <= l);
-        if k == 0 || k == samples.len() {
-            return if samples.last().is_some_and(|s| s.0 == l) { samples[samples.len() - 1].1 } else { 0.0 };
-        }
-        let ((l0, v0), (l1, v1)) = (samples[k - 1], samples[k]);
-        v0 + (v1 - v0) * (l - l0) / (l1 - l0)
-    };
-    let mut xyz = integrate(at);
+    let mut xyz = integrate(|l| sample_at(samples, l));
     if kind == Kind::Unbounded {
         // From the equal-energy white (1, 1, 1) to D65's.
         xyz *= DVec3::new(0.950_47, 1.0, 1.088_83);
@@ -150,6 +154,54 @@ pub fn conductor_f0(eta: f64, k: f64) -> f64 {
     ((eta - 1.0).powi(2) + k * k) / ((eta + 1.0).powi(2) + k * k)
 }
 
+/// Linear sRGB F0 of a conductor whose `eta` and `k` are sampled spectra
+/// (each held at its end value past its range): F0 per wavelength, taken
+/// to RGB as a reflectance.
+#[must_use]
+pub fn sampled_conductor_f0(eta: &[(f64, f64)], k: &[(f64, f64)]) -> DVec3 {
+    let held = |s: &[(f64, f64)], l: f64| match (s.first(), s.last()) {
+        (Some(a), _) if l <= a.0 => a.1,
+        (_, Some(b)) if l >= b.0 => b.1,
+        _ => sample_at(s, l),
+    };
+    let f0: Vec<(f64, f64)> = (360..=830)
+        .step_by(5)
+        .map(|l| {
+            let l = f64::from(l);
+            (l, conductor_f0(held(eta, l), held(k, l)))
+        })
+        .collect();
+    samples_rgb(&f0, Kind::Unbounded)
+}
+
+/// The (wavelength, value) pairs of a spectrum file as pbrt reads them:
+/// numbers separated by white space, `#` comments to the end of a line,
+/// wavelengths increasing.
+///
+/// # Errors
+/// A word that is not a number, an odd count, or wavelengths out of order.
+pub fn parse_spd(text: &str) -> Result<Vec<(f64, f64)>, String> {
+    let mut values = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("");
+        for word in line.split_whitespace() {
+            let v: f64 = word.parse().map_err(|_| format!("line {}: \"{word}\" is not a number", n + 1))?;
+            if !v.is_finite() {
+                return Err(format!("line {}: \"{word}\" is not finite", n + 1));
+            }
+            values.push(v);
+        }
+    }
+    if values.len() < 2 || values.len() % 2 != 0 {
+        return Err(format!("{} numbers are not wavelength-value pairs", values.len()));
+    }
+    let pairs: Vec<(f64, f64)> = values.chunks_exact(2).map(|c| (c[0], c[1])).collect();
+    if pairs.windows(2).any(|w| w[1].0 <= w[0].0) {
+        return Err("the wavelengths do not increase".into());
+    }
+    Ok(pairs)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -167,6 +219,23 @@ mod tests {
         assert!((grey - DVec3::splat(0.5)).abs().max_element() < 0.01, "{grey}");
         let e = samples_rgb(&[(360.0, 1.0), (830.0, 1.0)], Kind::Illuminant);
         assert!(e.x > e.z && (e.y - 1.0).abs() < 0.1, "{e}");
+    }
+
+    #[test]
+    fn spectrum_files_and_sampled_conductors() {
+        let pairs = parse_spd("# gold\n400 1.5  # nm, eta\n500 0.9\n\n600 0.25 700 0.16\n").unwrap();
+        assert_eq!(pairs, vec![(400.0, 1.5), (500.0, 0.9), (600.0, 0.25), (700.0, 0.16)]);
+        assert!(parse_spd("400 1 500").is_err());
+        assert!(parse_spd("500 1 400 2").is_err());
+        assert!(parse_spd("400 x").is_err());
+        // A flat conductor's F0 is the closed form, grey.
+        let f0 = sampled_conductor_f0(&[(300.0, 0.2), (900.0, 0.2)], &[(300.0, 3.0), (900.0, 3.0)]);
+        let want = conductor_f0(0.2, 3.0);
+        assert!((f0 - DVec3::splat(want)).abs().max_element() < 0.01 * want, "{f0} {want}");
+        // Gold-like: low eta and rising k toward the red reflect red more
+        // than blue.
+        let au = sampled_conductor_f0(&[(400.0, 1.5), (550.0, 0.4), (700.0, 0.16)], &[(400.0, 1.9), (700.0, 4.0)]);
+        assert!(au.x > au.y && au.y > au.z, "{au}");
     }
 
     #[test]

@@ -14,6 +14,7 @@ pub mod accel;
 pub mod bssrdf;
 pub mod camera;
 pub mod color;
+pub mod environment;
 pub mod error;
 pub mod film;
 pub mod imagefile;

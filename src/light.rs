@@ -4,10 +4,12 @@
 //! lights in proportion to it).
 
 use crate::color::{Rgb, luminance};
+use crate::environment::EnvironmentMap;
 use crate::math::{Frame, Vec2, Vec3};
 use crate::sampling;
 use crate::shape::Geometry;
 use std::f32::consts::PI;
+use std::sync::Arc;
 
 /// One light source.
 #[derive(Debug, Clone)]
@@ -54,6 +56,8 @@ pub enum Light {
         /// Radiance of every direction.
         radiance: Rgb,
     },
+    /// Radiance from every direction out of an image.
+    Environment(Arc<EnvironmentMap>),
 }
 
 /// Light arriving at a point from a sampled point or direction of a light.
@@ -144,6 +148,20 @@ impl Light {
             Light::Directional { irradiance, .. } => PI * ctx.scene_radius * ctx.scene_radius * *irradiance,
             // Flux into the bounding sphere: pi L per unit area over 4 pi R^2.
             Light::Background { radiance } => 4.0 * PI * PI * ctx.scene_radius * ctx.scene_radius * *radiance,
+            // pi R^2 through the disc facing each direction.
+            Light::Environment(map) => PI * ctx.scene_radius * ctx.scene_radius * map.integral(),
+        }
+    }
+
+    /// Radiance arriving from direction `dir` of a light at infinity (the
+    /// background or an environment map; zero for the others, whose
+    /// directions no ray finds).
+    #[must_use]
+    pub fn radiance_from(&self, dir: Vec3) -> Rgb {
+        match self {
+            Light::Background { radiance } => *radiance,
+            Light::Environment(map) => map.radiance(dir),
+            _ => Rgb::ZERO,
         }
     }
 
@@ -208,6 +226,10 @@ impl Light {
                 delta: false,
                 n: Vec3::ZERO,
             }),
+            Light::Environment(map) => {
+                let (wi, pdf) = map.sample(u)?;
+                Some(LightSample { wi, dist: f32::INFINITY, li: map.radiance(wi), pdf, delta: false, n: Vec3::ZERO })
+            }
         }
     }
 
@@ -226,7 +248,10 @@ impl Light {
                 Geometry::Quad(q) => Some(Frame::from_normal(q.normal).to_world(sampling::cosine_hemisphere(u))),
                 _ => None,
             },
-            Light::Area { two_sided: true, .. } | Light::Directional { .. } | Light::Background { .. } => None,
+            Light::Area { two_sided: true, .. }
+            | Light::Directional { .. }
+            | Light::Background { .. }
+            | Light::Environment(_) => None,
         }
     }
 
@@ -319,6 +344,22 @@ impl Light {
                     pdf_dir: sampling::UNIFORM_SPHERE_PDF,
                 })
             }
+            Light::Environment(map) => {
+                // A direction toward the map by its luminance; the photon
+                // travels back along it from the disc facing it.
+                let (toward, pdf) = map.sample(u_dir)?;
+                let dir = -toward;
+                let area = PI * ctx.scene_radius * ctx.scene_radius;
+                Some(Emission {
+                    origin: disc_point(dir),
+                    dir,
+                    power: map.radiance(toward) * (area / pdf),
+                    surface: None,
+                    seen: None,
+                    pdf_pos: 1.0 / area,
+                    pdf_dir: pdf,
+                })
+            }
         }
     }
 
@@ -351,6 +392,7 @@ impl Light {
             }
             Light::Directional { .. } => (disc, 0.0),
             Light::Background { .. } => (disc, sampling::UNIFORM_SPHERE_PDF),
+            Light::Environment(map) => (disc, map.pdf(-dir)),
         }
     }
 
@@ -364,17 +406,18 @@ impl Light {
     /// Whether it lies at infinity (a direction, not a place).
     #[must_use]
     pub fn is_infinite(&self) -> bool {
-        matches!(self, Light::Directional { .. } | Light::Background { .. })
+        matches!(self, Light::Directional { .. } | Light::Background { .. } | Light::Environment(_))
     }
 
     /// Solid-angle density with which `sample_li` at `x` would pick the
     /// direction reaching point `p` (normal `n`) on this light; for the
-    /// background, any direction.
+    /// lights at infinity `p` is the unit direction toward the light.
     #[must_use]
     pub fn pdf_li(&self, ctx: &LightContext, x: Vec3, p: Vec3, n: Vec3) -> f32 {
         match self {
             Light::Area { shape, .. } => ctx.shapes[*shape as usize].pdf_toward(x, p, n),
             Light::Background { .. } => sampling::UNIFORM_SPHERE_PDF,
+            Light::Environment(map) => map.pdf(p),
             _ => 0.0,
         }
     }

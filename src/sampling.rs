@@ -212,6 +212,15 @@ impl Discrete {
         (p > 0.0).then_some((i, p))
     }
 
+    /// As [`Self::sample`], with `u` stretched back to [0, 1) within the
+    /// chosen index's share (to use again for a choice inside it).
+    #[must_use]
+    pub fn sample_remapped(&self, u: f32) -> Option<(usize, f32, f32)> {
+        let (i, p) = self.sample(u)?;
+        let lo = if i == 0 { 0.0 } else { self.cdf[i - 1] };
+        Some((i, p, ((u - lo) / p).clamp(0.0, 1.0 - f32::EPSILON)))
+    }
+
     /// The probability of index `i`.
     #[must_use]
     pub fn prob(&self, i: usize) -> f32 {

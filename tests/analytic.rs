@@ -372,3 +372,88 @@ material = "m"
         }
     }
 }
+
+/// A diffuse quad under an environment map: it sees the upper half of
+/// the map and nothing else, so its radiance is rho / pi times the
+/// irradiance E = integral of L cos over that half, here summed exactly
+/// over the map's pixels (each constant over its solid angle, integrated
+/// on a fine grid). The map is latitude-longitude with a bright "sun"
+/// patch (importance sampling must find it), and its frame is turned so
+/// its zenith is the scene's +y (the quad faces +y). Path, bdpt, photon
+/// and light-tracer images against the closed form, each from 16
+/// independent renders.
+#[test]
+fn a_quad_under_an_environment_map_reflects_its_upper_half() {
+    use photon_render::color::Rgb;
+    use photon_render::raster::Image;
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (32u32, 16u32);
+    let mut sky = Image::new(w, h).unwrap();
+    for y in 0..h {
+        for x in 0..w {
+            let sun = (5..8).contains(&x) && (3..5).contains(&y);
+            sky.pixels[(y * w + x) as usize] =
+                if sun { Rgb::new(40.0, 30.0, 20.0) } else { Rgb::new(0.2, 0.3, 0.3 + 0.02 * y as f32) };
+        }
+    }
+    photon_render::imagefile::write(&sky, &dir.path().join("sky.exr"), 0.0).unwrap();
+    // E in the map's frame (z up): each pixel's radiance times the
+    // integral of cos theta over its upper part, on a 64 x 64 grid.
+    let mut e = [0.0f64; 3];
+    for y in 0..h {
+        for x in 0..w {
+            let l = sky.pixels[(y * w + x) as usize];
+            let n = 64;
+            let mut weight = 0.0f64;
+            for j in 0..n {
+                let theta = PI * (f64::from(y) + (f64::from(j) + 0.5) / f64::from(n)) / f64::from(h);
+                // d omega = sin theta d theta d phi over the pixel's width.
+                let cell = (PI / f64::from(h) / f64::from(n)) * (2.0 * PI / f64::from(w));
+                weight += theta.cos().max(0.0) * theta.sin() * cell;
+            }
+            for c in 0..3 {
+                e[c] += f64::from(l[c]) * weight;
+            }
+        }
+    }
+    let rho = 0.6;
+    let want = rho / PI * e[1];
+    for (integrator, spp) in [("path", 4), ("bdpt", 2), ("photon", 4), ("light", 1024)] {
+        let text = |seed: u64| {
+            format!(
+                r#"
+[render]
+integrator = "{integrator}"
+width = 8
+height = 8
+spp = {spp}
+seed = {seed}
+[photons]
+global = 20000
+[camera]
+position = [0, 2, 0.01]
+look_at = [0, 0, 0]
+fov = 30
+[materials.m]
+type = "diffuse"
+albedo = [{rho}, {rho}, {rho}]
+[[shapes]]
+type = "quad"
+origin = [-3, 0, 3]
+edge_u = [6, 0, 0]
+edge_v = [0, 0, -6]
+material = "m"
+[[lights]]
+type = "environment"
+file = "sky.exr"
+rotate = {{ axis = [1, 0, 0], degrees = -90 }}
+"#
+            )
+        };
+        common::check_mean(&format!("{integrator} under the map"), want, |seed| {
+            let loaded =
+                photon_render::scene::parse(&dir.path().join("s.toml"), &text(seed), &Default::default()).unwrap();
+            render(&loaded, 2)
+        });
+    }
+}

@@ -613,3 +613,47 @@ fn image_textures_and_texture_coordinates_are_carried() {
         .unwrap_err();
     assert!(e.contains("mapping") && e.contains("--lenient"), "{e}");
 }
+
+/// An image "infinite" light becomes an "environment" light: pbrt-v4's
+/// equal-area layout, the transform at the directive, `scale` and
+/// `illuminance`; with a constant one as well it is refused (lenient:
+/// the constant is left out). Rough glass keeps its roughness as GGX
+/// alpha (the square root under `remaproughness`, as given without).
+#[test]
+fn environment_maps_and_rough_glass_are_carried() {
+    let d = desc(
+        "WorldBegin\n\
+         AttributeBegin Rotate -90 1 0 0\n\
+           LightSource \"infinite\" \"string filename\" \"sky.exr\" \"float scale\" 1.4 \"float illuminance\" 3\n\
+         AttributeEnd\n\
+         Material \"dielectric\" \"float roughness\" 0.04\n\
+         Shape \"sphere\"\n\
+         Material \"dielectric\" \"float roughness\" 0.2 \"bool remaproughness\" false\n\
+         Shape \"sphere\" \"float radius\" 2\n",
+    );
+    let LightDesc::Environment { file, layout, scale, illuminance, transform: Some(m), .. } = &d.lights[0] else {
+        panic!("{:?}", d.lights)
+    };
+    assert!(file.ends_with("sky.exr"));
+    assert_eq!((layout.as_str(), *scale, *illuminance), ("equal-area", [1.4f32; 3], Some(3.0)));
+    // Rotate -90 about x takes the map's +z to the world's +y.
+    let up = [m[0][2], m[1][2], m[2][2]];
+    assert!((up[1] - 1.0).abs() < 1e-6 && up[0].abs() < 1e-6 && up[2].abs() < 1e-6, "{m:?}");
+    let roughness: Vec<f32> = d
+        .shapes
+        .iter()
+        .map(|s| match s {
+            ShapeDesc::Sphere { material, .. } => match &d.materials[material] {
+                MaterialDesc::Dielectric { roughness, .. } => *roughness,
+                other => panic!("{other:?}"),
+            },
+            other => panic!("{other:?}"),
+        })
+        .collect();
+    assert!((roughness[0] - 0.2).abs() < 1e-6 && (roughness[1] - 0.2).abs() < 1e-6, "{roughness:?}");
+    let both = "WorldBegin\nLightSource \"infinite\" \"rgb L\" [1 1 1]\nLightSource \"infinite\" \"string filename\" \"sky.exr\"\n";
+    let e = try_desc(both, false).unwrap_err();
+    assert!(e.contains("t.pbrt:2:") && e.contains("constant"), "{e}");
+    let lenient = try_desc(both, true).unwrap();
+    assert_eq!(lenient.render.background, [0.0; 3]);
+}

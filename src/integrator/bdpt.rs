@@ -587,7 +587,8 @@ fn join(
         pt.emitter(scene)?;
         let le = match pt.kind {
             Kind::Surface(hit) => scene.emitted(&hit),
-            Kind::Light(_) => scene.background,
+            // A light at infinity: its vertex holds the direction toward it.
+            Kind::Light(_) => scene.background_radiance(pt.p),
             _ => Rgb::ZERO,
         };
         return joined(pt.beta * le, None, None);

@@ -189,15 +189,16 @@ pub fn light_sample_from(
     f * ls.li * tr * (cos * weight / pdf)
 }
 
-/// Emission a BSDF-sampled ray finds: what `hit` emits toward the ray, or
-/// the background when the ray missed (`hit` is `None`), weighted against
-/// the light samples of the vertex the ray left, `prev`; `None` after the
-/// camera or a delta lobe, whose rays no shadow ray competes with (full
-/// weight).
+/// Emission a BSDF-sampled ray along `dir` finds: what `hit` emits toward
+/// the ray, or the background or environment when the ray missed (`hit`
+/// is `None`), weighted against the light samples of the vertex the ray
+/// left, `prev`; `None` after the camera or a delta lobe, whose rays no
+/// shadow ray competes with (full weight).
 #[must_use]
-pub fn emission_found(scene: &Scene, hit: Option<&Hit>, prev: Option<Prev>) -> Rgb {
+pub fn emission_found(scene: &Scene, hit: Option<&Hit>, dir: Vec3, prev: Option<Prev>) -> Rgb {
     let (le, light, p, n) = match hit {
-        None => (scene.background, scene.background_light, Vec3::ZERO, Vec3::ZERO),
+        // A light at infinity is found by its direction.
+        None => (scene.background_radiance(dir), scene.background_light, dir, Vec3::ZERO),
         Some(h) => (scene.emitted(h), scene.shapes[h.shape as usize].light, h.p, h.shading.ng),
     };
     if le == Rgb::ZERO {
@@ -210,7 +211,8 @@ pub fn emission_found(scene: &Scene, hit: Option<&Hit>, prev: Option<Prev>) -> R
 }
 
 /// The MIS weight of emission found by BSDF sampling from `prev` on light
-/// `light`, at point `p` with normal `n` (ignored for the background).
+/// `light`, at point `p` with normal `n` (for a light at infinity, `p` is
+/// the direction toward it and `n` is ignored).
 #[must_use]
 pub fn emission_weight(scene: &Scene, light: u32, prev: &Prev, p: Vec3, n: Vec3) -> f32 {
     let l = &scene.lights[light as usize];

@@ -82,7 +82,7 @@ pub fn walk(scene: &Scene, data: &PhotonData, mut ray: Ray, sampler: &mut Sample
         else {
             break;
         };
-        l += beta * emission_found(scene, found.as_ref(), prev);
+        l += beta * emission_found(scene, found.as_ref(), ray.dir, prev);
         let Some(hit) = found else { break };
         distance += hit.t;
         let mat = scene.material(&hit);
@@ -304,10 +304,10 @@ pub fn trace_gather_ray(
         };
         if crossed == 0 {
             if let Some(prev) = gr.direct {
-                out.l += beta * emission_found(scene, found.as_ref(), Some(prev));
+                out.l += beta * emission_found(scene, found.as_ref(), ray.dir, Some(prev));
             }
         } else if through_glossy {
-            out.l += beta * emission_found(scene, found.as_ref(), glossy_prev);
+            out.l += beta * emission_found(scene, found.as_ref(), ray.dir, glossy_prev);
         }
         let Some(y) = found else { break };
         if crossed == 0 {

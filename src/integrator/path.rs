@@ -75,7 +75,7 @@ fn radiance(scene: &Scene, settings: &Settings, mut ray: Ray, sampler: &mut Samp
                 continue;
             }
         };
-        l += beta * emission_found(scene, found.as_ref(), prev);
+        l += beta * emission_found(scene, found.as_ref(), ray.dir, prev);
         let Some(hit) = found else { break };
         if depth == settings.max_depth {
             break;

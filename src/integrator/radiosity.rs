@@ -86,7 +86,7 @@ impl RadiosityIntegrator {
             rays.total += 1;
             let hit = match scene.pass(ray, None, |_, _, _| true) {
                 Passed::Surface(hit) => hit,
-                Passed::Escaped => return l + beta * scene.background,
+                Passed::Escaped => return l + beta * scene.background_radiance(ray.dir),
                 Passed::Stopped => return l,
             };
             if let Some((face, st)) = solution.patches.face_at(scene, &hit) {

@@ -199,8 +199,8 @@ fn direct_at(scene: &Scene, g: &GatherPoint, sampler: &mut Sampler, rays: &mut R
     });
     let prev = (!s.lobe.is_specular()).then_some(Prev { p: g.hit.p, bsdf: s.pdf, light_samples: 1.0 });
     l += match passed {
-        Passed::Surface(hit) => beta * emission_found(scene, Some(&hit), prev),
-        Passed::Escaped => beta * emission_found(scene, None, prev),
+        Passed::Surface(hit) => beta * emission_found(scene, Some(&hit), s.wi, prev),
+        Passed::Escaped => beta * emission_found(scene, None, s.wi, prev),
         Passed::Stopped => Rgb::ZERO,
     };
     l

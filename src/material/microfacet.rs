@@ -1,6 +1,8 @@
 //! Microfacet pieces shared by the glossy models: the normalised Beckmann
 //! distribution of half-vectors (roughness m = RMS slope), its importance
-//! sampling, and Cook and Torrance's geometric attenuation.
+//! sampling, and Cook and Torrance's geometric attenuation; the GGX
+//! distribution with Smith's masking and visible-normal sampling (rough
+//! glass).
 
 use super::{BsdfSample, Lobe, Shading};
 use crate::color::{Rgb, luminance};
@@ -43,6 +45,85 @@ impl Beckmann {
     #[must_use]
     pub fn pdf_h(&self, cos_h: f32) -> f32 {
         self.d(cos_h) * cos_h.max(0.0)
+    }
+}
+
+/// The GGX (Trowbridge–Reitz) distribution of microfacet normals,
+/// isotropic, with Smith's height-correlated shadowing-masking; pbrt-v4's
+/// `roughness` r is alpha = sqrt(r) under its remapping.
+#[derive(Debug, Clone, Copy)]
+pub struct Ggx {
+    /// Width alpha (the RMS slope is alpha / sqrt 2).
+    pub alpha: f32,
+}
+
+impl Ggx {
+    /// D(m) for a local normal m (z up): alpha^2 / (pi cos^4 (alpha^2 +
+    /// tan^2)^2).
+    #[must_use]
+    pub fn d(&self, m: Vec3) -> f32 {
+        let c2 = m.z * m.z;
+        if m.z <= 0.0 || c2 == 0.0 {
+            return 0.0;
+        }
+        let tan2 = (1.0 - c2).max(0.0) / c2;
+        let a2 = self.alpha * self.alpha;
+        a2 / (PI * c2 * c2 * (a2 + tan2) * (a2 + tan2))
+    }
+
+    /// Smith's Lambda of direction `w` (local).
+    fn lambda(&self, w: Vec3) -> f32 {
+        let c2 = w.z * w.z;
+        if c2 == 0.0 {
+            return f32::INFINITY;
+        }
+        let tan2 = (1.0 - c2).max(0.0) / c2;
+        0.5 * ((1.0 + self.alpha * self.alpha * tan2).sqrt() - 1.0)
+    }
+
+    /// The fraction of microfacets facing `w` that `w` sees.
+    #[must_use]
+    pub fn g1(&self, w: Vec3) -> f32 {
+        1.0 / (1.0 + self.lambda(w))
+    }
+
+    /// Height-correlated masking and shadowing of the pair.
+    #[must_use]
+    pub fn g(&self, wo: Vec3, wi: Vec3) -> f32 {
+        1.0 / (1.0 + self.lambda(wo) + self.lambda(wi))
+    }
+
+    /// Density of [`Self::sample_visible`]: G1(wo) max(0, wo.m) D(m) / |cos_o|.
+    #[must_use]
+    pub fn pdf_visible(&self, wo: Vec3, m: Vec3) -> f32 {
+        if wo.z == 0.0 {
+            return 0.0;
+        }
+        self.g1(wo) / wo.z.abs() * self.d(m) * wo.dot(m).abs()
+    }
+
+    /// A normal m (z > 0) of the microfacets `wo` sees, in proportion to
+    /// their projected area toward it (Heitz 2018: the visible half of a
+    /// stretched hemisphere). A `wo` below the surface samples as its
+    /// mirror image above.
+    #[must_use]
+    pub fn sample_visible(&self, wo: Vec3, u: Vec2) -> Vec3 {
+        let mut wh = Vec3::new(self.alpha * wo.x, self.alpha * wo.y, wo.z).normalize();
+        if wh.z < 0.0 {
+            wh = -wh;
+        }
+        let t1 = if wh.z < 0.99999 { Vec3::Z.cross(wh).normalize() } else { Vec3::X };
+        let t2 = wh.cross(t1);
+        let (r, phi) = (u.x.sqrt(), 2.0 * PI * u.y);
+        let (px, mut py) = (r * phi.cos(), r * phi.sin());
+        // Squeeze the disc's far half onto the part of the hemisphere
+        // the stretched direction sees.
+        let h = (1.0 - px * px).max(0.0).sqrt();
+        let s = 0.5 * (1.0 + wh.z);
+        py = (1.0 - s) * h + s * py;
+        let pz = (1.0 - px * px - py * py).max(0.0).sqrt();
+        let nh = t1 * px + t2 * py + wh * pz;
+        Vec3::new(self.alpha * nh.x, self.alpha * nh.y, nh.z.max(1e-6)).normalize()
     }
 }
 

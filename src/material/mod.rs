@@ -17,6 +17,7 @@ pub mod fresnel;
 pub mod measured;
 pub mod microfacet;
 mod mirror;
+mod rough_dielectric;
 mod subsurface;
 mod ward;
 
@@ -25,6 +26,7 @@ pub use dielectric::{Dielectric, FresnelModel};
 pub use diffuse::Diffuse;
 pub use measured::Measured;
 pub use mirror::Mirror;
+pub use rough_dielectric::RoughDielectric;
 pub use subsurface::Subsurface;
 pub use ward::Ward;
 
@@ -112,6 +114,8 @@ impl Lobe {
     pub const SPECULAR_REFLECTION: Lobe = Lobe(1 | 16);
     /// Specular transmission (refraction).
     pub const SPECULAR_TRANSMISSION: Lobe = Lobe(2 | 16);
+    /// Glossy transmission (refraction through rough glass).
+    pub const GLOSSY_TRANSMISSION: Lobe = Lobe(2 | 8);
 
     /// Whether every flag of `other` is set.
     #[must_use]
@@ -164,6 +168,8 @@ pub enum Material {
     Mirror(Mirror),
     /// Smooth glass.
     Dielectric(Dielectric),
+    /// Rough glass (GGX microfacets).
+    RoughDielectric(RoughDielectric),
     /// Diffuse plus Cook–Torrance microfacet lobe.
     CookTorrance(CookTorrance),
     /// Diffuse plus Ward's anisotropic lobe.
@@ -194,6 +200,7 @@ impl Material {
             Material::CookTorrance(m) => m.eval(sh, wo, wi),
             Material::Ward(m) => m.eval(sh, wo, wi),
             Material::Measured(m) => m.eval(sh, wo, wi),
+            Material::RoughDielectric(m) => m.eval(sh, wo, wi),
             Material::Mirror(_) | Material::Dielectric(_) | Material::Subsurface(_) | Material::Interface => Rgb::ZERO,
         }
     }
@@ -206,6 +213,7 @@ impl Material {
             Material::CookTorrance(m) => m.pdf(sh, wo, wi),
             Material::Ward(m) => m.pdf(sh, wo, wi),
             Material::Measured(m) => m.pdf(sh, wo, wi),
+            Material::RoughDielectric(m) => m.pdf(sh, wo, wi),
             Material::Mirror(_) | Material::Dielectric(_) | Material::Subsurface(_) | Material::Interface => 0.0,
         }
     }
@@ -220,6 +228,7 @@ impl Material {
             Material::Measured(m) => m.sample(sh, wo, u, u_lobe),
             Material::Mirror(m) => Some(m.sample(sh, wo)),
             Material::Dielectric(m) => m.sample(sh, wo, u_lobe, mode),
+            Material::RoughDielectric(m) => m.sample(sh, wo, u, u_lobe, mode),
             Material::Subsurface(m) => m.sample(sh, wo, u, u_lobe, mode == Transport::Importance),
             Material::Interface => None,
         }
@@ -242,6 +251,9 @@ impl Material {
         match self {
             Material::CookTorrance(m) => m.dist.m < SHARP_ROUGHNESS,
             Material::Ward(m) => m.alpha_x.max(m.alpha_y) < SHARP_ROUGHNESS,
+            // Glass of any roughness is traced, as smooth glass is: the
+            // maps' density estimates would have to gather through it.
+            Material::RoughDielectric(_) => true,
             _ => false,
         }
     }
@@ -295,6 +307,7 @@ impl Material {
             Material::Measured(_) => Lobe::GLOSSY_REFLECTION,
             Material::Mirror(_) => Lobe::SPECULAR_REFLECTION,
             Material::Dielectric(_) => Lobe::SPECULAR_REFLECTION | Lobe::SPECULAR_TRANSMISSION,
+            Material::RoughDielectric(_) => Lobe::GLOSSY_REFLECTION | Lobe::GLOSSY_TRANSMISSION,
             Material::Subsurface(_) => Lobe::SPECULAR_REFLECTION | Lobe::DIFFUSE_REFLECTION,
             Material::Interface => Lobe::default(),
         }

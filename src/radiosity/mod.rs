@@ -302,17 +302,17 @@ impl Solution {
 /// (the background: `samples` cosine-weighted rays over the face's side).
 fn irradiance_from(scene: &Scene, light: &Light, face: &Face, samples: u32, rng: &mut Rng) -> (Rgb, u64) {
     let ctx = scene.light_context();
-    if let Light::Background { radiance } = light {
+    if matches!(light, Light::Background { .. } | Light::Environment(_)) {
         let frame = crate::math::Frame::from_normal(face.normal);
-        let mut open = 0u32;
+        let mut open = Rgb::ZERO;
         for _ in 0..samples {
             let wi = frame.to_world(cosine_hemisphere(rng.vec2()));
             if scene.transmittance(face.ray(wi), f32::INFINITY, None, rng) != Rgb::ZERO {
-                open += 1;
+                open += light.radiance_from(wi);
             }
         }
-        // E = pi L times the cosine-weighted open fraction.
-        return (*radiance * (std::f32::consts::PI * open as f32 / samples as f32), u64::from(samples));
+        // E = pi times the cosine-weighted mean radiance of the open sky.
+        return (open * (std::f32::consts::PI / samples as f32), u64::from(samples));
     }
     let Some(ls) = light.sample_li(&ctx, face.center, Vec2::ZERO) else { return (Rgb::ZERO, 0) };
     let cos = ls.wi.dot(face.normal);

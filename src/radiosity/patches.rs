@@ -213,6 +213,7 @@ impl Patches {
                 Material::Ward(_) => return Err(refuse(m, "ward")),
                 Material::Measured(_) => return Err(refuse(m, "measured")),
                 Material::Subsurface(_) => return Err(refuse(m, "subsurface")),
+                Material::RoughDielectric(_) => return Err(refuse(m, "rough glass")),
             };
             let emission = shape.emission.unwrap_or(Rgb::ZERO) * PI;
             let slot = |index: u32| scene.accel().slot_of(k as u32, index);

@@ -21,12 +21,15 @@ use super::validate::{Ctx, Key, locate, refine_unknown_key};
 use super::{Scene, Shape};
 use crate::accel::Accel;
 use crate::camera::Camera;
+use crate::environment::{self, EnvironmentMap, Layout};
 use crate::error::{Error, Location, Result};
 use crate::imagefile::{self, Encoding};
 use crate::light::{Light, LightContext};
 use crate::material::dipole::{self, DipoleRgb};
-use crate::material::microfacet::Beckmann;
-use crate::material::{CookTorrance, Dielectric, Diffuse, FresnelModel, Material, Measured, Mirror, Subsurface, Ward};
+use crate::material::microfacet::{Beckmann, Ggx};
+use crate::material::{
+    CookTorrance, Dielectric, Diffuse, FresnelModel, Material, Measured, Mirror, RoughDielectric, Subsurface, Ward,
+};
 use crate::math::{Mat3, Mat4, Vec2, Vec3};
 use crate::medium::{DensityGrid, GridMedium, HenyeyGreenstein, Homogeneous, Medium};
 use crate::sampling::Discrete;
@@ -203,7 +206,7 @@ fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Loaded> {
         .map(Geometry::bounds)
         .fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), crate::shape::union);
 
-    let (background, background_light) = add_lights(ctx, &desc, &mut lights)?;
+    let (background, background_light) = add_lights(ctx, &desc, &mut lights, dir)?;
     if let Some(m) = medium
         && matches!(media[m as usize], Medium::Homogeneous(_))
     {
@@ -297,11 +300,36 @@ fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Loaded> {
 
 /// Append the `[[lights]]` and the background light (when it is not
 /// black) to `lights`; returns the background and its light's index.
-fn add_lights(ctx: &Ctx, desc: &SceneDesc, lights: &mut Vec<Light>) -> Result<(crate::color::Rgb, Option<u32>)> {
+fn add_lights(
+    ctx: &Ctx,
+    desc: &SceneDesc,
+    lights: &mut Vec<Light>,
+    dir: &Path,
+) -> Result<(crate::color::Rgb, Option<u32>)> {
+    let first = lights.len();
     for (i, ld) in desc.lights.iter().enumerate() {
-        lights.push(light(ctx, i, ld)?);
+        lights.push(light(ctx, i, ld, dir)?);
     }
     let background = ctx.color(&[Key::Name("render"), Key::Name("background")], desc.render.background)?;
+    let maps: Vec<usize> = desc
+        .lights
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| matches!(l, LightDesc::Environment { .. }))
+        .map(|(i, _)| i)
+        .collect();
+    if let Some(&second) = maps.get(1) {
+        return Err(ctx.err(&[Key::Name("lights"), Key::Index(second)], "a scene has at most one environment light"));
+    }
+    if let Some(&i) = maps.first() {
+        if background.max_element() > 0.0 {
+            return Err(ctx.err(
+                &[Key::Name("render"), Key::Name("background")],
+                format!("must be black when lights[{i}] is an environment (it takes the background's place)"),
+            ));
+        }
+        return Ok((background, Some((first + i) as u32)));
+    }
     let background_light = (background.max_element() > 0.0).then(|| {
         lights.push(Light::Background { radiance: background });
         (lights.len() - 1) as u32
@@ -592,16 +620,31 @@ fn material_list(ctx: &Ctx, descs: &BTreeMap<String, MaterialDesc>, dir: &Path) 
                 MaterialDesc::Mirror { reflectance } => {
                     Material::Mirror(Mirror { reflectance: ctx.reflectance(&at("reflectance"), *reflectance)? })
                 }
-                MaterialDesc::Dielectric { ior, tint, fresnel } => Material::Dielectric(Dielectric {
-                    ior: ctx.positive(&at("ior"), *ior)?,
-                    tint: ctx.reflectance(&at("tint"), *tint)?,
-                    fresnel: ctx.one_of(
+                MaterialDesc::Dielectric { ior, tint, fresnel, roughness } => {
+                    let ior = ctx.positive(&at("ior"), *ior)?;
+                    let tint = ctx.reflectance(&at("tint"), *tint)?;
+                    let fresnel = ctx.one_of(
                         &at("fresnel"),
                         fresnel,
                         &[("exact", FresnelModel::Exact), ("schlick", FresnelModel::Schlick)],
                         &[],
-                    )?,
-                }),
+                    )?;
+                    let roughness = ctx.finite(&at("roughness"), *roughness)?;
+                    if roughness == 0.0 {
+                        Material::Dielectric(Dielectric { ior, tint, fresnel })
+                    } else {
+                        if !(1e-3..=1.0).contains(&roughness) {
+                            return Err(ctx.err(
+                                &at("roughness"),
+                                format!("must be 0 (smooth) or in [0.001, 1], not {roughness}"),
+                            ));
+                        }
+                        if fresnel != FresnelModel::Exact {
+                            return Err(ctx.err(&at("fresnel"), "rough glass takes the exact Fresnel reflectance only"));
+                        }
+                        Material::RoughDielectric(RoughDielectric { ior, tint, dist: Ggx { alpha: roughness } })
+                    }
+                }
                 MaterialDesc::CookTorrance { albedo, specular, roughness, ior, .. } => {
                     Material::CookTorrance(CookTorrance {
                         albedo: ctx.reflectance(&at("albedo"), *albedo)?,
@@ -786,7 +829,7 @@ fn general(ctx: &Ctx, at: &[Key], transform: Option<&Matrix>, placed: Mat4, line
     Ok((m * placed, l * linear))
 }
 
-fn light(ctx: &Ctx, i: usize, ld: &LightDesc) -> Result<Light> {
+fn light(ctx: &Ctx, i: usize, ld: &LightDesc, dir: &Path) -> Result<Light> {
     let at = |key| [Key::Name("lights"), Key::Index(i), Key::Name(key)];
     Ok(match ld {
         LightDesc::Point { position, intensity } => Light::Point {
@@ -820,5 +863,56 @@ fn light(ctx: &Ctx, i: usize, ld: &LightDesc) -> Result<Light> {
             dir: ctx.direction(&at("direction"), *direction)?,
             irradiance: ctx.color(&at("irradiance"), *irradiance)?,
         },
+        LightDesc::Environment { file, layout, scale, illuminance, rotate, transform } => {
+            environment_light(ctx, i, (file, layout, *scale, *illuminance), rotate.as_ref(), transform.as_ref(), dir)?
+        }
     })
+}
+
+/// An environment light: the image read, scaled (to an illuminance when
+/// one is asked for), and its frame placed by a rotation or mirror.
+fn environment_light(
+    ctx: &Ctx,
+    i: usize,
+    (file, layout, scale, illuminance): (&str, &str, V3, Option<f32>),
+    rotate: Option<&RotateDesc>,
+    transform: Option<&Matrix>,
+    dir: &Path,
+) -> Result<Light> {
+    let prefix = [Key::Name("lights"), Key::Index(i)];
+    let at = |key| [Key::Name("lights"), Key::Index(i), Key::Name(key)];
+    let layout =
+        ctx.one_of(&at("layout"), layout, &[("equal-area", Layout::EqualArea), ("lat-long", Layout::LatLong)], &[])?;
+    let path = dir.join(file);
+    let mut image = imagefile::read(&path).map_err(|e| ctx.err(&at("file"), e.to_string()))?;
+    if let Some(k) = image.pixels.iter().position(|p| !p.is_finite()) {
+        let w = image.width as usize;
+        return Err(ctx.err(&at("file"), format!("{}: pixel ({}, {}) is not finite", path.display(), k % w, k / w)));
+    }
+    let (_, linear) = placement(ctx, &prefix, ScaleDesc::default(), rotate, [0.0; 3])?;
+    let (_, linear) = general(ctx, &at("transform"), transform, Mat4::from_mat3(linear), linear)?;
+    // A rotation or mirror, up to one overall scale (pbrt files often
+    // carry one): solid angles stay as they are.
+    let s = linear.determinant().abs().cbrt();
+    let to_world = linear * (1.0 / s);
+    if (to_world.transpose() * to_world - Mat3::IDENTITY).to_cols_array().iter().any(|e| e.abs() > 1e-3) {
+        return Err(ctx.err(&at("transform"), "must be a rotation or a mirror (it would stretch the map's directions)"));
+    }
+    let scale = ctx.color(&at("scale"), scale)?;
+    for p in &mut image.pixels {
+        *p = p.max(crate::color::Rgb::ZERO) * scale;
+    }
+    if let Some(e) = illuminance {
+        let e = ctx.positive(&at("illuminance"), e)?;
+        let up = environment::upper_illuminance(&image, layout);
+        if up <= 0.0 {
+            return Err(ctx.err(&at("illuminance"), "the map's upper half is black: no scale reaches it"));
+        }
+        for p in &mut image.pixels {
+            *p *= e / up;
+        }
+    }
+    let map = EnvironmentMap::new(image, layout, to_world)
+        .map_err(|e| ctx.err(&at("file"), format!("{}: {e}", path.display())))?;
+    Ok(Light::Environment(std::sync::Arc::new(map)))
 }

@@ -315,6 +315,9 @@ pub enum MaterialDesc {
         /// "exact" or "schlick".
         #[serde(default = "exact")]
         fresnel: String,
+        /// GGX alpha of rough glass (0: smooth).
+        #[serde(default, skip_serializing_if = "is_zero")]
+        roughness: f32,
     },
     /// Diffuse + Cook–Torrance microfacet lobe.
     CookTorrance {
@@ -647,6 +650,35 @@ pub enum LightDesc {
         /// Irradiance on a surface facing it, W/m^2.
         irradiance: V3,
     },
+    /// Radiance from every direction out of an image, in place of the
+    /// background.
+    Environment {
+        /// The image (EXR, PFM or PNG), relative to the scene file.
+        file: String,
+        /// "equal-area" (pbrt-v4's octahedral square) or "lat-long".
+        #[serde(default = "lat_long")]
+        layout: String,
+        /// Multiplies the image's radiance.
+        #[serde(default = "white")]
+        scale: V3,
+        /// If given, the scale is multiplied further so that a surface
+        /// facing the map's +z receives this illuminance (the luminance of
+        /// its irradiance) from the upper half of the map.
+        illuminance: Option<f32>,
+        /// Turns the map's frame (z up) into the world.
+        rotate: Option<RotateDesc>,
+        /// A general placement of the map's frame after `rotate` (a
+        /// rotation or mirror; its translation is ignored).
+        transform: Option<Matrix>,
+    },
+}
+
+fn is_zero(x: &f32) -> bool {
+    *x == 0.0
+}
+
+fn lat_long() -> String {
+    "lat-long".into()
 }
 
 fn grey80() -> V3 {

@@ -228,6 +228,13 @@ impl Scene {
         }
     }
 
+    /// Radiance of a ray that leaves the scene along `dir`: the
+    /// background's or the environment map's.
+    #[must_use]
+    pub fn background_radiance(&self, dir: Vec3) -> Rgb {
+        self.background_light.map_or(Rgb::ZERO, |i| self.lights[i as usize].radiance_from(dir))
+    }
+
     /// The material at `hit`: the shape's, its albedo taken from its
     /// texture at the hit's texture coordinates where it has one.
     #[must_use]
@@ -394,7 +401,7 @@ impl Scene {
                 }
                 Light::Point { position, .. } | Light::Spot { position, .. } => self.medium_at(*position, None),
                 // From beyond the scene's bounds.
-                Light::Directional { .. } | Light::Background { .. } => self.medium,
+                Light::Directional { .. } | Light::Background { .. } | Light::Environment(_) => self.medium,
             })
             .collect();
     }

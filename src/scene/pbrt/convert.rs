@@ -102,6 +102,8 @@ struct Converter {
     materials: BTreeMap<String, MaterialDesc>,
     /// pbrt material names to ours.
     named_materials: HashMap<String, String>,
+    /// Where the last constant infinite light was given.
+    background_loc: Option<Loc>,
     /// Our image textures, by our name.
     textures: BTreeMap<String, TextureDesc>,
     /// pbrt's image textures (spectrum "imagemap", and "scale" of one by
@@ -162,6 +164,7 @@ pub fn convert(directives: &[Directive], root: &Path, lenient: bool) -> Result<C
         in_world: false,
         materials: BTreeMap::new(),
         named_materials: HashMap::new(),
+        background_loc: None,
         textures: BTreeMap::new(),
         image_textures: HashMap::new(),
         spectrum_textures: HashMap::new(),
@@ -732,11 +735,9 @@ impl Converter {
                 if ty == "thindielectric" {
                     self.unsupported(&p.loc, ty, format!("{what}: a thin dielectric is rendered as a solid one"))?;
                 }
-                if self.alpha(p, "")?.is_some() {
-                    self.unsupported(&p.loc, "rough dielectric", format!("{what}: rough glass is rendered smooth"))?;
-                }
+                let roughness = self.alpha(p, "")?.map_or(0.0, |a| a.clamp(1e-3, 1.0) as f32);
                 let tint = self.reflectance(p, "tint", DVec3::ONE)?;
-                MaterialDesc::Dielectric { ior, tint: v3(tint), fresnel: "exact".into() }
+                MaterialDesc::Dielectric { ior, tint: v3(tint), fresnel: "exact".into(), roughness }
             }
             "conductor" => {
                 let f0 = self.conductor_f0(p, "")?;
@@ -1190,11 +1191,35 @@ impl Converter {
             "infinite" => {
                 if p.has("filename") {
                     let file = p.string("filename", "")?;
-                    let msg =
-                        format!("LightSource \"infinite\": environment image \"{file}\" is not read here (left out)");
-                    self.unsupported(&d.loc, "environment map", msg)?;
-                    p.ignore_all();
-                    return Ok(());
+                    if p.has("L") {
+                        return Err(d.loc.err("LightSource \"infinite\": both \"L\" and \"filename\""));
+                    }
+                    let e = p.float("illuminance", -1.0)?;
+                    if p.has("portal") {
+                        p.triples("portal", &["point3"])?;
+                        self.approximate(
+                            "portal",
+                            &d.loc,
+                            "LightSource \"infinite\": the portal only guides pbrt's sampling (not used)".into(),
+                        );
+                    }
+                    if self.lights.iter().any(|l| matches!(l, LightDesc::Environment { .. })) {
+                        let msg = "LightSource \"infinite\": a second environment image (left out)".to_string();
+                        self.unsupported(&d.loc, "second environment", msg)?;
+                        return self.unused(&p);
+                    }
+                    // pbrt looks the map up at the direction taken back
+                    // through the light's transform: its frame's rotation
+                    // (or mirror) is the transform's.
+                    self.lights.push(LightDesc::Environment {
+                        file: self.file_ref(&d.loc, &file),
+                        layout: "equal-area".into(),
+                        scale: [scale as f32; 3],
+                        illuminance: (e > 0.0).then_some(e as f32),
+                        rotate: None,
+                        transform: Some(matrix_rows(&m)),
+                    });
+                    return self.unused(&p);
                 }
                 let rgb = self.light_rgb(&p, "L")?;
                 let e = p.float("illuminance", -1.0)?;
@@ -1203,6 +1228,7 @@ impl Converter {
                     p.triples("portal", &["point3"])?;
                 }
                 self.background += rgb * scale * k;
+                self.background_loc = Some(d.loc.clone());
             }
             other => {
                 let msg = format!("LightSource \"{other}\" has no equivalent here (left out)");
@@ -1638,6 +1664,14 @@ impl Converter {
     }
 
     fn finish(mut self) -> Result<Converted> {
+        if let Some(loc) = self.background_loc.clone()
+            && self.lights.iter().any(|l| matches!(l, LightDesc::Environment { .. }))
+        {
+            let msg =
+                "LightSource \"infinite\": a constant one with an image one (the constant is left out)".to_string();
+            self.unsupported(&loc, "constant with environment", msg)?;
+            self.background = DVec3::ZERO;
+        }
         let o = std::mem::take(&mut self.options);
         let mut render = RenderDesc {
             integrator: "path".into(),

@@ -213,7 +213,9 @@ fn transforms_instances_orientation_and_defaults() {
 
 /// Materials map to their closest equivalents: diffuse, smooth
 /// dielectric (a named glass at 550 nm), smooth and rough conductors
-/// (named metals by their F0; roughness remapped to alpha = sqrt),
+/// (named metals by their RGB index; a reflectance as pbrt-v4 makes an
+/// index of it, eta 1 and k = 2 sqrt(r / (1 - r)); roughness remapped to
+/// alpha = sqrt),
 /// coateddiffuse as cook-torrance (listed as a change), interface, and a
 /// medium inside a shape.
 #[test]
@@ -234,10 +236,15 @@ fn materials_and_media_map_to_their_equivalents() {
     assert!(matches!(m["a"], MaterialDesc::Diffuse { albedo: [0.1, 0.2, 0.3], texture: None }));
     let MaterialDesc::Dielectric { ior, .. } = m["b"] else { panic!() };
     close(ior, 1.5185, "BK7 at 550 nm");
-    let MaterialDesc::Mirror { reflectance } = m["c"] else { panic!() };
-    assert_eq!(reflectance, [1.0, 0.782, 0.343]);
-    let MaterialDesc::CookTorrance { specular, roughness, .. } = m["d"] else { panic!() };
-    assert_eq!(specular, [0.9, 0.5, 0.1]);
+    let MaterialDesc::Conductor { eta: Some(eta), k: Some(k), roughness: 0.0, .. } = m["c"] else {
+        panic!("{:?}", m["c"])
+    };
+    assert_eq!((eta, k), ([0.143, 0.374, 1.442], [3.983, 2.385, 1.603]));
+    let MaterialDesc::Conductor { eta: Some(eta), k: Some(k), roughness, .. } = m["d"] else { panic!() };
+    // F0 = k^2 / (4 + k^2) with eta 1 gives back the reflectance.
+    for (c, r) in [0.9f32, 0.5, 0.1].iter().enumerate() {
+        assert!(eta[c] == 1.0 && (k[c] * k[c] / (4.0 + k[c] * k[c]) - r).abs() < 1e-5, "{k:?}");
+    }
     close(roughness, 0.2, "alpha = sqrt(0.04)");
     assert!(matches!(m["e"], MaterialDesc::CookTorrance { .. }));
     assert!(c.changes.iter().any(|l| l.contains("coateddiffuse")), "{:?}", c.changes);
@@ -562,13 +569,17 @@ fn spectra_are_read_from_files() {
     let text = "WorldBegin\nMaterial \"conductor\" \"spectrum eta\" \"eta.spd\" \"spectrum k\" \"k.spd\"\n\
                 Shape \"sphere\"\n";
     let c = pbrt::convert_text(&path, text, false).unwrap();
-    let reflectance = c
+    let (eta, k) = c
         .desc
         .materials
         .values()
-        .find_map(|m| if let MaterialDesc::Mirror { reflectance } = m { Some(*reflectance) } else { None })
+        .find_map(
+            |m| if let MaterialDesc::Conductor { eta: Some(e), k: Some(k), .. } = m { Some((*e, *k)) } else { None },
+        )
         .unwrap_or_else(|| panic!("{:?}", c.desc.materials));
-    assert!(reflectance[0] > reflectance[1] && reflectance[1] > reflectance[2], "{reflectance:?}");
+    let f0: Vec<f32> =
+        (0..3).map(|i| ((eta[i] - 1.0).powi(2) + k[i] * k[i]) / ((eta[i] + 1.0).powi(2) + k[i] * k[i])).collect();
+    assert!(f0[0] > f0[1] && f0[1] > f0[2], "{f0:?}");
     let bad = text.replace("k.spd", "bad.spd");
     let e = pbrt::convert_text(&path, &bad, false).unwrap_err().to_string();
     assert!(e.contains("t.pbrt:2:") && e.contains("bad.spd") && e.contains("pairs"), "{e}");

@@ -1,5 +1,5 @@
-//! Fresnel reflectance of a smooth dielectric interface (exact, unpolarised)
-//! and Snell refraction.
+//! Fresnel reflectance of smooth dielectric and conductor interfaces
+//! (exact, unpolarised) and Snell refraction.
 
 use crate::math::Vec3;
 
@@ -40,6 +40,24 @@ pub fn schlick(cos_i: f32, eta_i: f32, eta_t: f32) -> f32 {
     r0 + (1.0 - r0) * (1.0 - cos).powi(5)
 }
 
+/// Fraction of unpolarised light a conductor of complex index eta + i k
+/// reflects from a medium of index 1 at incidence cosine `cos_i`: the
+/// exact Fresnel equations (at k = 0 they are [`dielectric`]'s).
+#[must_use]
+pub fn conductor(cos_i: f32, eta: f32, k: f32) -> f32 {
+    let c = f64::from(cos_i.clamp(0.0, 1.0));
+    let (eta, k) = (f64::from(eta), f64::from(k));
+    let (c2, s2) = (c * c, 1.0 - c * c);
+    let t0 = eta * eta - k * k - s2;
+    let a2b2 = (t0 * t0 + 4.0 * eta * eta * k * k).sqrt();
+    let a = (0.5 * (a2b2 + t0)).max(0.0).sqrt();
+    let rs = (a2b2 + c2 - 2.0 * a * c) / (a2b2 + c2 + 2.0 * a * c);
+    let t1 = c2 * a2b2 + s2 * s2;
+    let t2 = 2.0 * a * c * s2;
+    let rp = rs * (t1 - t2) / (t1 + t2);
+    (0.5 * (rs + rp)) as f32
+}
+
 /// Direction refracted from `wo` (pointing away from the surface, on the side
 /// of unit normal `n`) with relative index `eta = eta_i / eta_t`; `None` under
 /// total internal reflection.
@@ -57,6 +75,21 @@ pub fn refract(wo: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn conductors_meet_their_closed_forms() {
+        // Normal incidence: ((eta - 1)^2 + k^2) / ((eta + 1)^2 + k^2);
+        // grazing: 1; no extinction: the dielectric's reflectance.
+        let (eta, k) = (0.2f32, 3.9f32);
+        let f0 = ((eta - 1.0).powi(2) + k * k) / ((eta + 1.0).powi(2) + k * k);
+        assert!((conductor(1.0, eta, k) - f0).abs() < 1e-6);
+        assert!((conductor(0.0, eta, k) - 1.0).abs() < 1e-6);
+        for c in [0.1f32, 0.4, 0.7, 1.0] {
+            assert!((conductor(c, 1.5, 0.0) - dielectric(c, 1.0, 1.5)).abs() < 1e-5, "{c}");
+        }
+        // Metals dip a little below F0 before rising to 1 at grazing.
+        assert!(conductor(0.2, eta, k) > f0 * 0.9 && conductor(0.05, eta, k) > conductor(0.5, eta, k));
+    }
 
     #[test]
     fn schlick_meets_the_exact_reflectance_at_its_ends() {

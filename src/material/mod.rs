@@ -9,6 +9,7 @@
 //!
 //! Directions `wo` and `wi` both point away from the surface.
 
+mod conductor;
 mod cook_torrance;
 mod dielectric;
 mod diffuse;
@@ -21,6 +22,7 @@ mod rough_dielectric;
 mod subsurface;
 mod ward;
 
+pub use conductor::{Conductor, index_from_reflectance};
 pub use cook_torrance::CookTorrance;
 pub use dielectric::{Dielectric, FresnelModel};
 pub use diffuse::Diffuse;
@@ -170,6 +172,8 @@ pub enum Material {
     Dielectric(Dielectric),
     /// Rough glass (GGX microfacets).
     RoughDielectric(RoughDielectric),
+    /// A metal: complex-index Fresnel, smooth or GGX-rough.
+    Conductor(Conductor),
     /// Diffuse plus Cook–Torrance microfacet lobe.
     CookTorrance(CookTorrance),
     /// Diffuse plus Ward's anisotropic lobe.
@@ -184,7 +188,7 @@ pub enum Material {
     Interface,
 }
 
-/// Glossy lobes narrower than this (Beckmann m, or Ward's larger alpha) are
+/// Glossy lobes narrower than this (Beckmann m, GGX alpha, or Ward's larger alpha) are
 /// "sharp": the photon integrator traces them like mirrors (a BSDF-sampled
 /// ray plus a shadow ray) instead of estimating them from the photon maps,
 /// whose gather radius would blur a highlight that narrow. At m = 0.1 the
@@ -201,6 +205,7 @@ impl Material {
             Material::Ward(m) => m.eval(sh, wo, wi),
             Material::Measured(m) => m.eval(sh, wo, wi),
             Material::RoughDielectric(m) => m.eval(sh, wo, wi),
+            Material::Conductor(m) => m.eval(sh, wo, wi),
             Material::Mirror(_) | Material::Dielectric(_) | Material::Subsurface(_) | Material::Interface => Rgb::ZERO,
         }
     }
@@ -214,6 +219,7 @@ impl Material {
             Material::Ward(m) => m.pdf(sh, wo, wi),
             Material::Measured(m) => m.pdf(sh, wo, wi),
             Material::RoughDielectric(m) => m.pdf(sh, wo, wi),
+            Material::Conductor(m) => m.pdf(sh, wo, wi),
             Material::Mirror(_) | Material::Dielectric(_) | Material::Subsurface(_) | Material::Interface => 0.0,
         }
     }
@@ -229,6 +235,7 @@ impl Material {
             Material::Mirror(m) => Some(m.sample(sh, wo)),
             Material::Dielectric(m) => m.sample(sh, wo, u_lobe, mode),
             Material::RoughDielectric(m) => m.sample(sh, wo, u, u_lobe, mode),
+            Material::Conductor(m) => m.sample(sh, wo, u),
             Material::Subsurface(m) => m.sample(sh, wo, u, u_lobe, mode == Transport::Importance),
             Material::Interface => None,
         }
@@ -254,6 +261,7 @@ impl Material {
             // Glass of any roughness is traced, as smooth glass is: the
             // maps' density estimates would have to gather through it.
             Material::RoughDielectric(_) => true,
+            Material::Conductor(m) => m.dist.is_some_and(|d| d.alpha < SHARP_ROUGHNESS),
             _ => false,
         }
     }
@@ -308,6 +316,13 @@ impl Material {
             Material::Mirror(_) => Lobe::SPECULAR_REFLECTION,
             Material::Dielectric(_) => Lobe::SPECULAR_REFLECTION | Lobe::SPECULAR_TRANSMISSION,
             Material::RoughDielectric(_) => Lobe::GLOSSY_REFLECTION | Lobe::GLOSSY_TRANSMISSION,
+            Material::Conductor(m) => {
+                if m.dist.is_some() {
+                    Lobe::GLOSSY_REFLECTION
+                } else {
+                    Lobe::SPECULAR_REFLECTION
+                }
+            }
             Material::Subsurface(_) => Lobe::SPECULAR_REFLECTION | Lobe::DIFFUSE_REFLECTION,
             Material::Interface => Lobe::default(),
         }

@@ -12,7 +12,7 @@
 
 use crate::color::Rgb;
 use crate::error::{Error, Result};
-use crate::material::Material;
+use crate::material::{Conductor, Material};
 use crate::math::{Ray, Vec2, Vec3};
 use crate::scene::{Hit, Scene};
 use crate::shape::Geometry;
@@ -194,7 +194,11 @@ impl Patches {
             let m = shape.material as usize;
             let rho = match &scene.materials[m] {
                 Material::Diffuse(d) => scene.mean_albedo(m).unwrap_or(d.albedo),
-                Material::Mirror(_) | Material::Dielectric(_) | Material::Interface => {
+                // A smooth metal is traced as a mirror is.
+                Material::Mirror(_)
+                | Material::Dielectric(_)
+                | Material::Interface
+                | Material::Conductor(Conductor { dist: None, .. }) => {
                     if shape.emission.is_some() {
                         let (name, at) = &scene.material_names[m];
                         return Err(Error::Scene {
@@ -214,6 +218,7 @@ impl Patches {
                 Material::Measured(_) => return Err(refuse(m, "measured")),
                 Material::Subsurface(_) => return Err(refuse(m, "subsurface")),
                 Material::RoughDielectric(_) => return Err(refuse(m, "rough glass")),
+                Material::Conductor(_) => return Err(refuse(m, "rough conductor")),
             };
             let emission = shape.emission.unwrap_or(Rgb::ZERO) * PI;
             let slot = |index: u32| scene.accel().slot_of(k as u32, index);

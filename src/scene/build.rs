@@ -28,7 +28,8 @@ use crate::light::{Light, LightContext};
 use crate::material::dipole::{self, DipoleRgb};
 use crate::material::microfacet::{Beckmann, Ggx};
 use crate::material::{
-    CookTorrance, Dielectric, Diffuse, FresnelModel, Material, Measured, Mirror, RoughDielectric, Subsurface, Ward,
+    Conductor, CookTorrance, Dielectric, Diffuse, FresnelModel, Material, Measured, Mirror, RoughDielectric,
+    Subsurface, Ward,
 };
 use crate::math::{Mat3, Mat4, Vec2, Vec3};
 use crate::medium::{DensityGrid, GridMedium, HenyeyGreenstein, Homogeneous, Medium};
@@ -619,6 +620,38 @@ fn material_list(ctx: &Ctx, descs: &BTreeMap<String, MaterialDesc>, dir: &Path) 
                 }
                 MaterialDesc::Mirror { reflectance } => {
                     Material::Mirror(Mirror { reflectance: ctx.reflectance(&at("reflectance"), *reflectance)? })
+                }
+                MaterialDesc::Conductor { eta, k, reflectance, roughness } => {
+                    let (eta, k) = match (eta, k, reflectance) {
+                        (Some(eta), Some(k), None) => (ctx.color(&at("eta"), *eta)?, ctx.color(&at("k"), *k)?),
+                        (None, None, Some(r)) => {
+                            // pbrt-v4's rule: eta 1 and the k that
+                            // reflects r at normal incidence.
+                            let r = ctx.reflectance(&at("reflectance"), *r)?.min(crate::color::Rgb::splat(0.9999));
+                            let k = r.map(|x| 2.0 * (x / (1.0 - x)).sqrt());
+                            (crate::color::Rgb::ONE, k)
+                        }
+                        _ => {
+                            return Err(ctx.err(
+                                &[Key::Name("materials"), Key::Name(name.as_str())],
+                                "a conductor takes `eta` and `k`, or `reflectance`",
+                            ));
+                        }
+                    };
+                    if eta.min_element() <= 0.0 {
+                        return Err(ctx.err(&at("eta"), "must be > 0 per channel"));
+                    }
+                    let roughness = ctx.finite(&at("roughness"), *roughness)?;
+                    if roughness != 0.0 && !(1e-3..=1.0).contains(&roughness) {
+                        return Err(
+                            ctx.err(&at("roughness"), format!("must be 0 (smooth) or in [0.001, 1], not {roughness}"))
+                        );
+                    }
+                    Material::Conductor(Conductor {
+                        eta,
+                        k,
+                        dist: (roughness > 0.0).then_some(Ggx { alpha: roughness }),
+                    })
                 }
                 MaterialDesc::Dielectric { ior, tint, fresnel, roughness } => {
                     let ior = ctx.positive(&at("ior"), *ior)?;

@@ -304,6 +304,19 @@ pub enum MaterialDesc {
         #[serde(default = "white")]
         reflectance: V3,
     },
+    /// A metal: complex-index Fresnel reflection, smooth or rough.
+    Conductor {
+        /// Real part of the index per channel (with `k`).
+        eta: Option<V3>,
+        /// Extinction per channel (with `eta`).
+        k: Option<V3>,
+        /// Or: the reflectance at normal incidence, from which an index
+        /// is made.
+        reflectance: Option<V3>,
+        /// GGX alpha (0: smooth).
+        #[serde(default)]
+        roughness: f32,
+    },
     /// Smooth glass.
     Dielectric {
         /// Index of refraction.

@@ -740,37 +740,9 @@ impl Converter {
                 MaterialDesc::Dielectric { ior, tint: v3(tint), fresnel: "exact".into(), roughness }
             }
             "conductor" => {
-                let f0 = self.conductor_f0(p, "")?;
-                match self.alpha(p, "")? {
-                    None => {
-                        self.approximate(
-                            "smooth conductor",
-                            &p.loc,
-                            format!("{what}: a smooth conductor as a mirror of its F0 (no rise toward grazing angles)"),
-                        );
-                        MaterialDesc::Mirror { reflectance: v3(f0) }
-                    }
-                    Some(alpha) => {
-                        self.approximate(
-                            "rough conductor",
-                            &p.loc,
-                            format!(
-                                "{what}: a rough conductor as cook-torrance of specular F0 (Fresnel held at 1), \
-                                 Beckmann m = GGX alpha"
-                            ),
-                        );
-                        // Cook-Torrance's Fresnel is a dielectric's: an
-                        // index this high holds it at 1, so F0 is the
-                        // colour.
-                        MaterialDesc::CookTorrance {
-                            albedo: [0.0; 3],
-                            specular: v3(f0),
-                            roughness: alpha.clamp(1e-3, 1.0) as f32,
-                            ior: 1e4,
-                            texture: None,
-                        }
-                    }
-                }
+                let (eta, k) = self.conductor_index(p, "")?;
+                let roughness = self.alpha(p, "")?.map_or(0.0, |a| a.clamp(1e-3, 1.0) as f32);
+                MaterialDesc::Conductor { eta: Some(v3(eta)), k: Some(v3(k)), reflectance: None, roughness }
             }
             "coateddiffuse" => {
                 let (albedo, texture) = self.albedo(p, "reflectance", DVec3::splat(0.5))?;
@@ -798,7 +770,12 @@ impl Converter {
                 // what the metal reflects (one round trip), so one glossy
                 // lobe of F_c + (1 - F_c)^2 F0, as rough as the rougher of
                 // the two.
-                let f0 = self.conductor_f0(p, "conductor.")?;
+                let (n, k) = self.conductor_index(p, "conductor.")?;
+                let f0 = DVec3::new(
+                    spectrum::conductor_f0(n.x, k.x),
+                    spectrum::conductor_f0(n.y, k.y),
+                    spectrum::conductor_f0(n.z, k.z),
+                );
                 let eta = self.eta(p, "interface.eta")?;
                 let fc = ((eta - 1.0) / (eta + 1.0)).powi(2);
                 let specular = DVec3::splat(fc) + (1.0 - fc) * (1.0 - fc) * f0;
@@ -810,21 +787,13 @@ impl Converter {
                     "coatedconductor",
                     &p.loc,
                     format!(
-                        "{what}: coatedconductor as one glossy lobe (cook-torrance, Fresnel held at 1) of the coat's \
-                         and the metal's reflectance at normal incidence, as rough as the rougher"
+                        "{what}: coatedconductor as one conductor of the coat's and the metal's reflectance at \
+                         normal incidence, as rough as the rougher"
                     ),
                 );
-                if a < 1e-3 {
-                    MaterialDesc::Mirror { reflectance: v3(specular) }
-                } else {
-                    MaterialDesc::CookTorrance {
-                        albedo: [0.0; 3],
-                        specular: v3(specular),
-                        roughness: a.clamp(1e-3, 1.0) as f32,
-                        ior: 1e4,
-                        texture: None,
-                    }
-                }
+                let roughness = if a < 1e-3 { 0.0 } else { a.clamp(1e-3, 1.0) as f32 };
+                let specular = specular.clamp(DVec3::ZERO, DVec3::splat(0.9999));
+                MaterialDesc::Conductor { eta: None, k: None, reflectance: Some(v3(specular)), roughness }
             }
             "mix" => {
                 // pbrt picks one of the two per shading point with
@@ -874,9 +843,12 @@ impl Converter {
         Ok(self.add_material(name, desc))
     }
 
-    /// A conductor's F0 from "eta" and "k" (named metals or constants;
-    /// copper by default).
-    fn conductor_f0(&mut self, p: &Params, prefix: &str) -> Result<DVec3> {
+    /// A conductor's complex index in RGB from `{prefix}eta` and
+    /// `{prefix}k` (named metals, numbers, rgb, or spectra, whose RGB index
+    /// is fitted to their reflectance at normal incidence and at cos 0.2;
+    /// copper by default), or from `{prefix}reflectance` as pbrt-v4 makes
+    /// one (eta 1 and the k that reflects it at normal incidence).
+    fn conductor_index(&mut self, p: &Params, prefix: &str) -> Result<(DVec3, DVec3)> {
         if p.has(&format!("{prefix}reflectance")) {
             if p.has(&format!("{prefix}eta")) || p.has(&format!("{prefix}k")) {
                 return Err(p
@@ -884,7 +856,8 @@ impl Converter {
                     .err(format!("{}: \"{prefix}reflectance\" with \"{prefix}eta\" or \"{prefix}k\"", p.what)));
             }
             let r = self.reflectance(p, &format!("{prefix}reflectance"), DVec3::ONE)?;
-            return Ok(r.clamp(DVec3::ZERO, DVec3::splat(0.9999)));
+            let r = r.clamp(DVec3::ZERO, DVec3::splat(0.9999));
+            return Ok((DVec3::ONE, (r / (DVec3::ONE - r)).map(f64::sqrt) * 2.0));
         }
         let eta = self.spectrum(p, &format!("{prefix}eta"))?;
         let k = self.spectrum(p, &format!("{prefix}k"))?;
@@ -898,11 +871,12 @@ impl Converter {
         if let (Some(a), Some(b)) = (metal(&eta, "-eta"), metal(&k, "-k"))
             && a == b
         {
-            return spectrum::metal_f0(&a).ok_or_else(|| p.loc.err(format!("{}: no metal \"{a}\" known here", p.what)));
+            return spectrum::metal_index(&a)
+                .ok_or_else(|| p.loc.err(format!("{}: no metal \"{a}\" known here", p.what)));
         }
         match (&eta, &k) {
             (Some((Spectrum::Constant(e), _)), Some((Spectrum::Constant(kk), _))) => {
-                Ok(DVec3::splat(spectrum::conductor_f0(*e, *kk)))
+                Ok((DVec3::splat(*e), DVec3::splat(*kk)))
             }
             (
                 Some((e @ (Spectrum::Samples(_) | Spectrum::Constant(_)), _)),
@@ -913,15 +887,15 @@ impl Converter {
                     Spectrum::Constant(x) => vec![(360.0, *x), (830.0, *x)],
                     _ => Vec::new(),
                 };
+                let (e, kk) = (pairs(e), pairs(kk));
                 // A saturated metal (gold) lies a little outside sRGB: its
                 // red is held below 1.
-                Ok(spectrum::sampled_conductor_f0(&pairs(e), &pairs(kk)).clamp(DVec3::ZERO, DVec3::splat(0.9999)))
+                let hold = |v: DVec3| v.clamp(DVec3::ZERO, DVec3::splat(0.9999));
+                let f0 = hold(spectrum::sampled_conductor_f0(&e, &kk));
+                let edge = hold(spectrum::sampled_conductor_reflectance(&e, &kk, 0.2));
+                Ok(spectrum::index_fitting(f0, edge))
             }
-            (Some((Spectrum::Rgb(e), _)), Some((Spectrum::Rgb(kk), _))) => Ok(DVec3::new(
-                spectrum::conductor_f0(e.x, kk.x),
-                spectrum::conductor_f0(e.y, kk.y),
-                spectrum::conductor_f0(e.z, kk.z),
-            )),
+            (Some((Spectrum::Rgb(e), _)), Some((Spectrum::Rgb(kk), _))) => Ok((*e, *kk)),
             _ => Err(p.loc.err(format!(
                 "{}: \"eta\" and \"k\" must name the same metal (metal-Cu, -Au, -Ag, -Al), or be numbers or spectra",
                 p.what

@@ -148,6 +148,21 @@ pub fn metal_f0(metal: &str) -> Option<DVec3> {
     })
 }
 
+/// The complex index of a metal pbrt names, reduced to linear sRGB's
+/// three bands (the values renderers commonly tabulate for the R, G and
+/// B primaries; their normal-incidence reflectance agrees with
+/// [`metal_f0`] to a few hundredths).
+#[must_use]
+pub fn metal_index(metal: &str) -> Option<(DVec3, DVec3)> {
+    Some(match metal {
+        "Cu" => (DVec3::new(0.200, 0.924, 1.102), DVec3::new(3.912, 2.452, 2.142)),
+        "Au" => (DVec3::new(0.143, 0.374, 1.442), DVec3::new(3.983, 2.385, 1.603)),
+        "Ag" => (DVec3::new(0.155, 0.117, 0.138), DVec3::new(4.828, 3.122, 2.147)),
+        "Al" => (DVec3::new(1.657, 0.880, 0.521), DVec3::new(9.224, 6.270, 4.837)),
+        _ => return None,
+    })
+}
+
 /// F0 of a conductor of index `eta` and extinction `k`.
 #[must_use]
 pub fn conductor_f0(eta: f64, k: f64) -> f64 {
@@ -159,19 +174,51 @@ pub fn conductor_f0(eta: f64, k: f64) -> f64 {
 /// to RGB as a reflectance.
 #[must_use]
 pub fn sampled_conductor_f0(eta: &[(f64, f64)], k: &[(f64, f64)]) -> DVec3 {
+    sampled_conductor_reflectance(eta, k, 1.0)
+}
+
+/// Linear sRGB reflectance at incidence cosine `cos` of a conductor whose
+/// `eta` and `k` are sampled spectra, per wavelength, then as a
+/// reflectance spectrum to RGB.
+#[must_use]
+pub fn sampled_conductor_reflectance(eta: &[(f64, f64)], k: &[(f64, f64)], cos: f32) -> DVec3 {
     let held = |s: &[(f64, f64)], l: f64| match (s.first(), s.last()) {
         (Some(a), _) if l <= a.0 => a.1,
         (_, Some(b)) if l >= b.0 => b.1,
         _ => sample_at(s, l),
     };
-    let f0: Vec<(f64, f64)> = (360..=830)
+    let f: Vec<(f64, f64)> = (360..=830)
         .step_by(5)
         .map(|l| {
             let l = f64::from(l);
-            (l, conductor_f0(held(eta, l), held(k, l)))
+            (l, f64::from(crate::material::fresnel::conductor(cos, held(eta, l) as f32, held(k, l) as f32)))
         })
         .collect();
-    samples_rgb(&f0, Kind::Unbounded)
+    samples_rgb(&f, Kind::Unbounded)
+}
+
+/// An RGB complex index (eta, k) per channel that reflects `f0` at
+/// normal incidence and `edge` at incidence cosine 0.2, within the
+/// family of Gulbrandsen's mapping (the edge held to what the family
+/// reaches).
+#[must_use]
+pub fn index_fitting(f0: DVec3, edge: DVec3) -> (DVec3, DVec3) {
+    let fit = |r: f64, q: f64| {
+        let at = |g: f64| {
+            let (n, k) = crate::material::index_from_reflectance(r as f32, g as f32);
+            (n, k, f64::from(crate::material::fresnel::conductor(0.2, n, k)))
+        };
+        // The reflectance at cos 0.2 rises with the edge tint g.
+        let (mut lo, mut hi) = (0.0f64, 1.0f64);
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            if at(mid).2 < q { lo = mid } else { hi = mid }
+        }
+        let (n, k, _) = at(0.5 * (lo + hi));
+        (f64::from(n), f64::from(k))
+    };
+    let (x, y, z) = (fit(f0.x, edge.x), fit(f0.y, edge.y), fit(f0.z, edge.z));
+    (DVec3::new(x.0, y.0, z.0), DVec3::new(x.1, y.1, z.1))
 }
 
 /// The (wavelength, value) pairs of a spectrum file as pbrt reads them:
@@ -236,6 +283,25 @@ mod tests {
         // than blue.
         let au = sampled_conductor_f0(&[(400.0, 1.5), (550.0, 0.4), (700.0, 0.16)], &[(400.0, 1.9), (700.0, 4.0)]);
         assert!(au.x > au.y && au.y > au.z, "{au}");
+    }
+
+    #[test]
+    fn metal_indices_agree_with_their_reflectances() {
+        for metal in ["Cu", "Au", "Ag", "Al"] {
+            let (eta, k) = metal_index(metal).unwrap();
+            let f0 = DVec3::new(conductor_f0(eta.x, k.x), conductor_f0(eta.y, k.y), conductor_f0(eta.z, k.z));
+            let table = metal_f0(metal).unwrap();
+            assert!((f0 - table).abs().max_element() < 0.04, "{metal}: {f0} vs {table}");
+        }
+        // A fitted index reproduces both reflectances it was fitted to.
+        let eta = [(400.0, 1.5), (550.0, 0.4), (700.0, 0.16)];
+        let k = [(400.0, 1.9), (700.0, 4.0)];
+        let (f0, edge) = (sampled_conductor_f0(&eta, &k), sampled_conductor_reflectance(&eta, &k, 0.2));
+        let (n, kk) = index_fitting(f0, edge);
+        for c in 0..3 {
+            let at = |cos| f64::from(crate::material::fresnel::conductor(cos, n[c] as f32, kk[c] as f32));
+            assert!((at(1.0) - f0[c]).abs() < 1e-3 && (at(0.2) - edge[c]).abs() < 0.01, "{c}: {n} {kk}");
+        }
     }
 
     #[test]

@@ -341,6 +341,17 @@ impl Mesh {
         n.try_normalize()
     }
 
+    /// The same surface facing the other way: every triangle's winding
+    /// reversed and every vertex normal turned.
+    pub fn flip(&mut self) {
+        for t in &mut self.triangles {
+            t.swap(1, 2);
+        }
+        for n in &mut self.normals {
+            *n = -*n;
+        }
+    }
+
     /// Texture coordinates at barycentrics `b` of triangle `i`: the
     /// vertices' where the mesh has them, else pbrt's default of (0, 0),
     /// (1, 0) and (1, 1) at the three corners.

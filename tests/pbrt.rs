@@ -668,3 +668,50 @@ fn environment_maps_and_rough_glass_are_carried() {
     let lenient = try_desc(both, true).unwrap();
     assert_eq!(lenient.render.background, [0.0; 3]);
 }
+
+/// A NamedMaterial may come before its MakeNamedMaterial, as pbrt-v4
+/// makes its named materials after reading the whole file; the later
+/// definition is then passed over, and one defined twice is still an
+/// error.
+#[test]
+fn named_materials_may_be_used_before_their_definition() {
+    let d = desc(
+        "WorldBegin\nNamedMaterial \"late\"\nShape \"sphere\"\n\
+         MakeNamedMaterial \"late\" \"string type\" \"diffuse\" \"rgb reflectance\" [0.1 0.2 0.3]\n",
+    );
+    let ShapeDesc::Sphere { material, .. } = &d.shapes[0] else { panic!() };
+    assert!(
+        matches!(d.materials[material], MaterialDesc::Diffuse { albedo: [0.1, 0.2, 0.3], .. }),
+        "{:?}",
+        d.materials
+    );
+    let twice = "WorldBegin\nNamedMaterial \"late\"\n\
+         MakeNamedMaterial \"late\" \"string type\" \"diffuse\"\nMakeNamedMaterial \"late\" \"string type\" \"diffuse\"\n";
+    let e = try_desc(twice, false).unwrap_err();
+    assert!(e.contains("t.pbrt:4:") && e.contains("twice"), "{e}");
+}
+
+/// ReverseOrientation on a PLY mesh turns its front side (`flip`), and a
+/// flipped mesh's triangles face the other way once built.
+#[test]
+fn reversed_ply_meshes_are_flipped() {
+    let d = desc(
+        "WorldBegin\nAttributeBegin ReverseOrientation Shape \"plymesh\" \"string filename\" \"m.ply\" AttributeEnd\n",
+    );
+    assert!(matches!(d.shapes[0], ShapeDesc::Mesh { flip: true, .. }), "{:?}", d.shapes[0]);
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("t.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let scene = |flip: bool| {
+        let text = format!(
+            "[camera]\nposition = [0, 0, 3]\nlook_at = [0, 0, 0]\n[materials.m]\ntype = \"diffuse\"\n\
+             [[shapes]]\ntype = \"mesh\"\nfile = \"t.obj\"\nflip = {flip}\nmaterial = \"m\"\nemission = [1, 1, 1]\n"
+        );
+        photon_render::scene::parse(&dir.path().join("s.toml"), &text, &Overrides::default()).unwrap()
+    };
+    let normal = |flip| {
+        let loaded = scene(flip);
+        let photon_render::shape::Geometry::Mesh(m) = &loaded.scene.geometry[0] else { panic!() };
+        m.triangle(0).cross().z
+    };
+    assert!(normal(false) > 0.0 && normal(true) < 0.0);
+}

@@ -767,13 +767,13 @@ fn shape_geometry(ctx: &Ctx, i: usize, sd: &ShapeDesc, dir: &Path, warnings: &mu
                 )
             })?)
         }
-        ShapeDesc::Mesh { file, scale, rotate, translate, transform, .. } => {
+        ShapeDesc::Mesh { file, scale, rotate, translate, transform, flip, .. } => {
             let (m, linear) =
                 placement(ctx, &[Key::Name("shapes"), Key::Index(i)], *scale, rotate.as_ref(), *translate)?;
             let (m, linear) = general(ctx, &at("transform"), transform.as_ref(), m, linear)?;
             let path = dir.join(file);
             let is_ply = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("ply"));
-            let (mesh, bad) = if is_ply {
+            let (mut mesh, bad) = if is_ply {
                 let (mesh, bad, fanned) = super::ply::load_ply(&path, m, linear)
                     .map_err(|msg| ctx.err(&at("file"), format!("{}: {msg}", path.display())))?;
                 if fanned > 0 {
@@ -791,6 +791,9 @@ fn shape_geometry(ctx: &Ctx, i: usize, sd: &ShapeDesc, dir: &Path, warnings: &mu
                     "{}: {bad} vertex normals cannot be normalised; each is replaced by the mean of its faces' normals",
                     path.display()
                 ));
+            }
+            if *flip {
+                mesh.flip();
             }
             Geometry::Mesh(mesh)
         }

@@ -526,6 +526,9 @@ pub enum ShapeDesc {
         translate: V3,
         /// A general placement, applied after scale, rotate and translate.
         transform: Option<Matrix>,
+        /// Turn the front side (every triangle's winding reversed).
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        flip: bool,
         /// Material name.
         material: String,
         /// Emitted radiance (front side).

@@ -102,6 +102,12 @@ struct Converter {
     materials: BTreeMap<String, MaterialDesc>,
     /// pbrt material names to ours.
     named_materials: HashMap<String, String>,
+    /// Every MakeNamedMaterial by name (the first of each), for a
+    /// NamedMaterial that comes before its definition.
+    later_materials: HashMap<String, Directive>,
+    /// Names converted at such a NamedMaterial, whose definition is then
+    /// passed over.
+    made_early: std::collections::HashSet<String>,
     /// Where the last constant infinite light was given.
     background_loc: Option<Loc>,
     /// Our image textures, by our name.
@@ -164,6 +170,8 @@ pub fn convert(directives: &[Directive], root: &Path, lenient: bool) -> Result<C
         in_world: false,
         materials: BTreeMap::new(),
         named_materials: HashMap::new(),
+        later_materials: HashMap::new(),
+        made_early: std::collections::HashSet::new(),
         background_loc: None,
         textures: BTreeMap::new(),
         image_textures: HashMap::new(),
@@ -179,6 +187,9 @@ pub fn convert(directives: &[Directive], root: &Path, lenient: bool) -> Result<C
         seed: None,
     };
     c.materials.insert(DEFAULT_MATERIAL.into(), MaterialDesc::Diffuse { albedo: [0.5; 3], texture: None });
+    for d in directives.iter().filter(|d| d.name == "MakeNamedMaterial") {
+        c.later_materials.entry(str_arg(d, 0).to_string()).or_insert_with(|| d.clone());
+    }
     for d in directives {
         c.directive(d)?;
     }
@@ -484,6 +495,10 @@ impl Converter {
             "WorldEnd" => {}
             "MakeNamedMaterial" => {
                 let name = str_arg(d, 0).to_string();
+                // Converted already where a NamedMaterial used it first.
+                if self.made_early.remove(&name) {
+                    return Ok(());
+                }
                 if self.named_materials.contains_key(&name) {
                     return Err(d.loc.err(format!("MakeNamedMaterial: \"{name}\" is defined twice")));
                 }
@@ -507,6 +522,15 @@ impl Converter {
             }
             "NamedMaterial" => {
                 let name = str_arg(d, 0);
+                if !self.named_materials.contains_key(name)
+                    && let Some(later) = self.later_materials.remove(name)
+                {
+                    // pbrt-v4 makes its named materials after reading the
+                    // whole file, so one may be used before it is defined:
+                    // it is converted here, with the textures defined so far.
+                    self.directive(&later)?;
+                    self.made_early.insert(name.to_string());
+                }
                 match self.named_materials.get(name) {
                     Some(ours) => self.state.material = ours.clone(),
                     None => {
@@ -1484,10 +1508,6 @@ impl Converter {
                     self.unsupported(&d.loc, "displacement", "Shape \"plymesh\": displacement is not applied".into())?;
                 }
                 p.ignore("edgelength");
-                if state.reverse {
-                    let msg = "Shape \"plymesh\": ReverseOrientation is not applied to a PLY mesh".to_string();
-                    self.unsupported(&d.loc, "reversed ply", msg)?;
-                }
                 let path = self.file_ref(&d.loc, &file);
                 // pbrt's `power` needs the triangles' areas in the world.
                 let areas = if state.area.as_ref().is_some_and(|a| a.power.is_some()) {
@@ -1516,6 +1536,7 @@ impl Converter {
                     rotate: None,
                     translate: [0.0; 3],
                     transform: (!identity).then(|| matrix_rows(&m)),
+                    flip: state.reverse,
                     material,
                     emission,
                     two_sided: two_sided(state, emission),

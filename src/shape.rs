@@ -341,6 +341,24 @@ impl Mesh {
         n.try_normalize()
     }
 
+    /// dp/du of triangle `i` in its texture coordinates (the vertices',
+    /// or the default ones of [`Self::texture_uv`]); `None` where they
+    /// are degenerate.
+    #[must_use]
+    pub fn dpdu(&self, i: usize) -> Option<Vec3> {
+        let [a, b, c] = self.triangles[i];
+        let uv = |k: u32, default: Vec2| if self.uvs.is_empty() { default } else { self.uvs[k as usize] };
+        let (t0, t1, t2) = (uv(a, Vec2::ZERO), uv(b, Vec2::X), uv(c, Vec2::ONE));
+        let p = |k: u32| self.positions[k as usize];
+        let (d02, d12) = (t0 - t2, t1 - t2);
+        let (p02, p12) = (p(a) - p(c), p(b) - p(c));
+        let det = d02.x * d12.y - d02.y * d12.x;
+        if det.abs() < 1e-12 {
+            return None;
+        }
+        (d12.y * p02 - d02.y * p12).try_normalize().map(|t| t * det.signum())
+    }
+
     /// The same surface facing the other way: every triangle's winding
     /// reversed and every vertex normal turned.
     pub fn flip(&mut self) {

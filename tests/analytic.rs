@@ -457,3 +457,59 @@ rotate = {{ axis = [1, 0, 0], degrees = -90 }}
         });
     }
 }
+
+/// A normal map tilts the shading normal: a diffuse quad (tangent along
+/// its edge_u, +x) whose map holds one texel, the normal tilted 40
+/// degrees toward +x, under a directional light from 30 degrees toward
+/// +x, reflects rho / pi E cos(10 degrees), the only light path there
+/// is (so every pixel is that, to rounding). Turned the wrong way the
+/// tilt would give cos(70 degrees).
+#[test]
+fn a_normal_map_tilts_the_shading_normal() {
+    use photon_render::color::Rgb;
+    use photon_render::raster::Image;
+    let dir = tempfile::tempdir().unwrap();
+    let (tilt, sun) = (40f64.to_radians(), 30f64.to_radians());
+    let mut map = Image::new(1, 1).unwrap();
+    map.pixels[0] = Rgb::new((0.5 + 0.5 * tilt.sin()) as f32, 0.5, (0.5 + 0.5 * tilt.cos()) as f32);
+    photon_render::imagefile::write(&map, &dir.path().join("n.exr"), 0.0).unwrap();
+    let (rho, e) = (0.5, 2.0);
+    let text = format!(
+        r#"
+[render]
+integrator = "path"
+width = 8
+height = 8
+spp = 1
+[camera]
+position = [0, 0, 2]
+look_at = [0, 0, 0]
+fov = 20
+[textures.n]
+file = "n.exr"
+encoding = "linear"
+[materials.m]
+type = "diffuse"
+albedo = [{rho}, {rho}, {rho}]
+[[shapes]]
+type = "quad"
+origin = [-1, -1, 0]
+edge_u = [2, 0, 0]
+edge_v = [0, 2, 0]
+material = "m"
+normal_map = "n"
+[[lights]]
+type = "directional"
+direction = [{}, 0, {}]
+irradiance = [{e}, {e}, {e}]
+"#,
+        -sun.sin(),
+        -sun.cos()
+    );
+    let loaded = photon_render::scene::parse(&dir.path().join("s.toml"), &text, &Default::default()).unwrap();
+    let image = render(&loaded, 2);
+    let want = rho / PI * e * (tilt - sun).cos();
+    for p in &image.pixels {
+        assert!((f64::from(p.y) - want).abs() < 1e-4 * want, "{} vs {want}", p.y);
+    }
+}

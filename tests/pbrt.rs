@@ -715,3 +715,19 @@ fn reversed_ply_meshes_are_flipped() {
     };
     assert!(normal(false) > 0.0 && normal(true) < 0.0);
 }
+
+/// A material's "normalmap" becomes a linear `[textures]` image named as
+/// the `normal_map` of its shapes; the same material without one stays
+/// apart from it.
+#[test]
+fn normal_maps_follow_their_material_to_its_shapes() {
+    let d = desc(
+        "WorldBegin\nMaterial \"diffuse\" \"string normalmap\" \"n.png\"\nShape \"sphere\"\n\
+         Material \"diffuse\"\nShape \"sphere\" \"float radius\" 2\n",
+    );
+    let ShapeDesc::Sphere { normal_map: Some(t), material: with, .. } = &d.shapes[0] else { panic!("{:?}", d.shapes) };
+    assert_eq!(d.textures[t].encoding, "linear");
+    assert!(d.textures[t].file.ends_with("n.png"));
+    let ShapeDesc::Sphere { normal_map: None, material: without, .. } = &d.shapes[1] else { panic!() };
+    assert_ne!(with, without);
+}

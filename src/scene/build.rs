@@ -200,7 +200,12 @@ fn build(ctx: &Ctx, desc: SceneDesc, dir: &Path) -> Result<Loaded> {
     }
 
     let mut warnings = Vec::new();
-    let names = Names { materials: &materials_by_name, materials_list: &materials, media: &media_by_name };
+    let names = Names {
+        materials: &materials_by_name,
+        materials_list: &materials,
+        media: &media_by_name,
+        textures: &desc.textures,
+    };
     let (shapes, geometry, mut lights) = shape_list(ctx, &desc.shapes, &names, dir, &mut warnings)?;
     let bounds = geometry
         .iter()
@@ -350,6 +355,7 @@ struct Names<'a> {
     materials: &'a BTreeMap<String, u32>,
     materials_list: &'a [Material],
     media: &'a BTreeMap<&'a str, u32>,
+    textures: &'a BTreeMap<String, TextureDesc>,
 }
 
 /// The shapes with their materials and interiors resolved and their
@@ -401,10 +407,22 @@ fn shape_list(
             None => None,
         };
         geometry.push(g);
+        let normal_map = match sd.normal_map() {
+            Some(t) => Some(
+                names
+                    .textures
+                    .keys()
+                    .position(|k| k == t)
+                    .ok_or_else(|| ctx.err(&at("normal_map"), format!("unknown texture \"{t}\"")))?
+                    as u32,
+            ),
+            None => None,
+        };
         shapes.push(Shape {
             material,
             emission,
             two_sided: sd.two_sided() && emission.is_some(),
+            normal_map,
             light,
             closed: orientation.is_some(),
             outward: orientation.unwrap_or(1.0),

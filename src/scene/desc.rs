@@ -491,6 +491,8 @@ pub enum ShapeDesc {
         /// Whether the emission leaves both sides.
         #[serde(default, skip_serializing_if = "std::ops::Not::not")]
         two_sided: bool,
+        /// A tangent-space normal map from `[textures]`.
+        normal_map: Option<String>,
         /// Medium inside.
         interior: Option<String>,
     },
@@ -509,6 +511,8 @@ pub enum ShapeDesc {
         /// Whether the emission leaves both sides.
         #[serde(default, skip_serializing_if = "std::ops::Not::not")]
         two_sided: bool,
+        /// A tangent-space normal map from `[textures]`.
+        normal_map: Option<String>,
         /// Medium inside.
         interior: Option<String>,
     },
@@ -536,6 +540,8 @@ pub enum ShapeDesc {
         /// Whether the emission leaves both sides.
         #[serde(default, skip_serializing_if = "std::ops::Not::not")]
         two_sided: bool,
+        /// A tangent-space normal map from `[textures]`.
+        normal_map: Option<String>,
         /// Medium inside.
         interior: Option<String>,
     },
@@ -563,6 +569,8 @@ pub enum ShapeDesc {
         /// Whether the emission leaves both sides.
         #[serde(default, skip_serializing_if = "std::ops::Not::not")]
         two_sided: bool,
+        /// A tangent-space normal map from `[textures]`.
+        normal_map: Option<String>,
         /// Medium inside.
         interior: Option<String>,
     },
@@ -581,6 +589,17 @@ impl ShapeDesc {
             | ShapeDesc::Quad { material, emission, interior, .. }
             | ShapeDesc::Mesh { material, emission, interior, .. }
             | ShapeDesc::Triangles { material, emission, interior, .. } => (material, *emission, interior.as_deref()),
+        }
+    }
+
+    /// The texture of its normal map, if it has one.
+    #[must_use]
+    pub fn normal_map(&self) -> Option<&str> {
+        match self {
+            ShapeDesc::Sphere { normal_map, .. }
+            | ShapeDesc::Quad { normal_map, .. }
+            | ShapeDesc::Mesh { normal_map, .. }
+            | ShapeDesc::Triangles { normal_map, .. } => normal_map.as_deref(),
         }
     }
 

@@ -53,6 +53,9 @@ pub struct Shape {
     pub emission: Option<Rgb>,
     /// Whether the emission leaves the back side too.
     pub two_sided: bool,
+    /// A tangent-space normal map (a texture index) that tilts the
+    /// shading normal.
+    pub normal_map: Option<u32>,
     /// Index into [`Scene::lights`] when emissive.
     pub light: Option<u32>,
     /// Whether the surface is closed (a sphere, a closed mesh).
@@ -193,7 +196,7 @@ impl Scene {
         let h = self.accel.intersect(ray)?;
         let (shape, index) = self.accel.owner(h.prim);
         let p = ray.at(h.t);
-        let (ng, n, uv) = match &self.geometry[shape as usize] {
+        let (ng, n, uv, dpdu) = match &self.geometry[shape as usize] {
             Geometry::Sphere(s) => {
                 // Normalised: a hit point a few ulps off the surface would
                 // otherwise give a normal shorter than 1, a reflection that
@@ -204,18 +207,37 @@ impl Scene {
                     phi / (2.0 * std::f32::consts::PI),
                     1.0 - n.z.clamp(-1.0, 1.0).acos() / std::f32::consts::PI,
                 );
-                (n, n, uv)
+                (n, n, uv, Vec3::new(-n.y, n.x, 0.0).try_normalize())
             }
-            Geometry::Quad(q) => (q.normal, q.normal, h.uv),
+            Geometry::Quad(q) => (q.normal, q.normal, h.uv, q.u.try_normalize()),
             Geometry::Mesh(m) => {
                 let ng = m.triangle(index as usize).cross().normalize();
                 // Keep the shading normal on the geometric front side.
                 let ns =
                     m.shading_normal(index as usize, h.uv).map_or(ng, |ns| if ns.dot(ng) < 0.0 { -ns } else { ns });
-                (ng, ns, m.texture_uv(index as usize, h.uv))
+                (ng, ns, m.texture_uv(index as usize, h.uv), m.dpdu(index as usize))
             }
         };
+        let n = match self.shapes[shape as usize].normal_map {
+            Some(t) => self.normal_mapped(&self.textures[t as usize], n, ng, uv, dpdu),
+            None => n,
+        };
         Some(Hit { t: h.t, p, shading: Shading { n, ng }, front: ray.dir.dot(ng) < 0.0, shape, prim: h.prim, uv })
+    }
+
+    /// Shading normal `n` (front side, geometric normal `ng`) tilted by
+    /// the normal map `map` at texture coordinates `uv`: the texel's
+    /// 2 c - 1 in the frame of the tangent dp/du (made perpendicular to
+    /// `n`), n x tangent and `n`, as pbrt-v4 reads normal maps. A tilt
+    /// past the geometric horizon, or no tangent, keeps `n`.
+    fn normal_mapped(&self, map: &ImageTexture, n: Vec3, ng: Vec3, uv: Vec2, dpdu: Option<Vec3>) -> Vec3 {
+        let Some(t) = dpdu.and_then(|t| (t - n * t.dot(n)).try_normalize()) else { return n };
+        let b = n.cross(t);
+        let c = map.eval(uv) * 2.0 - Rgb::ONE;
+        match (t * c.x + b * c.y + n * c.z).try_normalize() {
+            Some(ns) if ns.dot(ng) > 0.0 => ns,
+            _ => n,
+        }
     }
 
     /// Radiance emitted by the surface at `hit` toward the ray's origin.

@@ -108,6 +108,8 @@ struct Converter {
     /// Names converted at such a NamedMaterial, whose definition is then
     /// passed over.
     made_early: std::collections::HashSet<String>,
+    /// Our materials' normal maps (our texture names).
+    material_normal_maps: HashMap<String, String>,
     /// Where the last constant infinite light was given.
     background_loc: Option<Loc>,
     /// Our image textures, by our name.
@@ -173,6 +175,7 @@ pub fn convert(directives: &[Directive], root: &Path, lenient: bool) -> Result<C
         later_materials: HashMap::new(),
         made_early: std::collections::HashSet::new(),
         background_loc: None,
+        material_normal_maps: HashMap::new(),
         textures: BTreeMap::new(),
         image_textures: HashMap::new(),
         spectrum_textures: HashMap::new(),
@@ -747,6 +750,27 @@ impl Converter {
     /// Add a material of pbrt type `ty`; returns our name of it.
     fn material(&mut self, ty: &str, p: &Params, name: Option<&str>) -> Result<String> {
         let what = p.what.clone();
+        // A normal map: an image read as linear, tilting the shading
+        // normals of the shapes that use this material.
+        let normal_map = match p.string("normalmap", "")? {
+            file if file.is_empty() => None,
+            file => {
+                let desc = TextureDesc {
+                    file: self.file_ref(&p.loc, &file),
+                    scale: [1.0; 3],
+                    uscale: 1.0,
+                    vscale: 1.0,
+                    udelta: 0.0,
+                    vdelta: 0.0,
+                    wrap: "repeat".into(),
+                    encoding: "linear".into(),
+                    invert: false,
+                };
+                let key = format!("normalmap {file}");
+                self.add_texture(key.clone(), desc);
+                self.image_textures.get(&key).cloned()
+            }
+        };
         let desc = match ty {
             "diffuse" => {
                 let (albedo, texture) = self.albedo(p, "reflectance", DVec3::splat(0.5))?;
@@ -864,7 +888,13 @@ impl Converter {
                 MaterialDesc::Diffuse { albedo: [0.5; 3], texture: None }
             }
         };
-        Ok(self.add_material(name, desc))
+        // A material with a normal map is its own (an identical one
+        // without it must not share its name).
+        let ours = self.add_material(if normal_map.is_some() { Some(name.unwrap_or("material")) } else { name }, desc);
+        if let Some(t) = normal_map {
+            self.material_normal_maps.insert(ours.clone(), t);
+        }
+        Ok(ours)
     }
 
     /// A conductor's complex index in RGB from `{prefix}eta` and
@@ -1355,6 +1385,7 @@ impl Converter {
                 let emission = self.emission(state, &[4.0 * std::f64::consts::PI * r * r]);
                 let c = m.transform_point3(DVec3::ZERO);
                 self.shapes.push(ShapeDesc::Sphere {
+                    normal_map: self.material_normal_maps.get(&material).cloned(),
                     center: c.to_array(),
                     radius: r.abs() * s,
                     material,
@@ -1479,6 +1510,7 @@ impl Converter {
                             std::mem::swap(&mut u, &mut v);
                         }
                         self.shapes.push(ShapeDesc::Quad {
+                            normal_map: self.material_normal_maps.get(&material).cloned(),
                             origin: v3(o),
                             edge_u: v3(u),
                             edge_v: v3(v),
@@ -1531,6 +1563,7 @@ impl Converter {
                 let emission = self.emission(state, &areas);
                 let identity = m == DMat4::IDENTITY;
                 self.shapes.push(ShapeDesc::Mesh {
+                    normal_map: self.material_normal_maps.get(&material).cloned(),
                     file: path,
                     scale: ScaleDesc::default(),
                     rotate: None,
@@ -1644,6 +1677,7 @@ impl Converter {
             }
         }
         self.shapes.push(ShapeDesc::Triangles {
+            normal_map: self.material_normal_maps.get(&material).cloned(),
             positions: pts.into_iter().map(v3).collect(),
             indices: out,
             normals,

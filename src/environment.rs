@@ -6,7 +6,10 @@
 //! (z up), which a rotation places in the world. Each pixel's radiance
 //! is constant over it (nearest lookup), so sampling pixels in proportion
 //! to luminance times solid angle, then a point uniformly inside the
-//! pixel, gives a density exactly proportional to the map's luminance.
+//! pixel's square of image coordinates, picks each pixel in proportion to
+//! its share of the light (exactly proportional to luminance per solid
+//! angle in the equal-area layout; in the lat-long one the density varies
+//! as 1 / sin theta within a pixel, and the pdf says so).
 
 use crate::color::{Rgb, luminance};
 use crate::math::{Mat3, Vec2, Vec3};
@@ -24,7 +27,7 @@ pub enum Layout {
 }
 
 /// An environment map with its sampling tables.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct EnvironmentMap {
     image: Image,
     layout: Layout,
@@ -36,6 +39,19 @@ pub struct EnvironmentMap {
     columns: Vec<Discrete>,
     /// The integral of radiance over the sphere of directions.
     integral: Rgb,
+}
+
+/// A summary, not every pixel (scenes are fingerprinted by their lights'
+/// descriptions).
+impl std::fmt::Debug for EnvironmentMap {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("EnvironmentMap")
+            .field("size", &(self.image.width, self.image.height))
+            .field("layout", &self.layout)
+            .field("to_world", &self.to_world)
+            .field("integral", &self.integral)
+            .finish_non_exhaustive()
+    }
 }
 
 /// The unit direction of point `p` of the equal-area square [0, 1]^2.

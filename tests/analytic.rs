@@ -513,3 +513,35 @@ irradiance = [{e}, {e}, {e}]
         assert!((f64::from(p.y) - want).abs() < 1e-4 * want, "{} vs {want}", p.y);
     }
 }
+
+/// Rough glass of index 1 bends nothing: a sphere of it under a white
+/// background is invisible (pbrt-v4, too, takes index-1 glass as smooth).
+#[test]
+fn index_one_rough_glass_is_invisible() {
+    let s = scene(
+        r#"
+[render]
+integrator = "path"
+width = 8
+height = 8
+spp = 2
+background = [1, 1, 1]
+[camera]
+position = [0, 0, 3]
+look_at = [0, 0, 0]
+fov = 30
+[materials.g]
+type = "dielectric"
+ior = 1.0
+roughness = 0.3
+[[shapes]]
+type = "sphere"
+center = [0, 0, 0]
+radius = 1
+material = "g"
+"#,
+    );
+    for p in &render(&s, 2).pixels {
+        assert!((p.y - 1.0).abs() < 1e-5, "{p}");
+    }
+}

@@ -68,3 +68,40 @@ fn cornell_box_matches_the_path_tracer_block_by_block() {
         assert!((ml - mp).abs() < 7.1 * se, "block {b}: light {ml} vs path {mp} (se {se})");
     }
 }
+
+/// A two-sided emitter filling the view, seen from its back: the light
+/// tracer, whose only path to the camera is the emitter's own point,
+/// must find radiance Le there (each photon picks a side; its connection
+/// to the lens must count whichever side faces the lens).
+#[test]
+fn a_two_sided_emitter_seen_from_its_back_has_its_radiance() {
+    let le = 2.0;
+    check_mean("two-sided emitter, back", le, |seed| {
+        let loaded = common::scene(&format!(
+            r#"
+[render]
+integrator = "light"
+width = 8
+height = 8
+spp = 256
+seed = {seed}
+[camera]
+position = [0, 0, -1]
+look_at = [0, 0, 0]
+fov = 40
+[materials.m]
+type = "diffuse"
+albedo = [0, 0, 0]
+[[shapes]]
+type = "quad"
+origin = [-2, -2, 0]
+edge_u = [4, 0, 0]
+edge_v = [0, 4, 0]
+material = "m"
+emission = [{le}, {le}, {le}]
+two_sided = true
+"#
+        ));
+        render(&loaded, 2)
+    });
+}

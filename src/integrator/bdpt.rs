@@ -657,8 +657,14 @@ pub(crate) fn join_lens(scene: &Scene, light: &[Vertex], rng: &mut Rng, rays: &m
     let lens = Vertex::new(Kind::Camera, c.lens, Vec3::ZERO, Rgb::ONE);
     let dir = qs.toward(&lens);
     let f = match qs.kind {
-        // The light's own point: its radiance leaves by the front side.
-        Kind::Light(_) => Rgb::splat(qs.n.dot(dir).max(0.0)),
+        // The light's own point: its radiance leaves by the front side,
+        // or by either side of a two-sided emitter (whose vertex weight
+        // does not carry the choice of the side its photon left by).
+        Kind::Light(i) => {
+            let cos = qs.n.dot(dir);
+            let two_sided = matches!(scene.lights[i as usize], crate::light::Light::Area { two_sided: true, .. });
+            Rgb::splat(if two_sided { cos.abs() } else { cos.max(0.0) })
+        }
         _ => scatter(scene, qs, &light[s - 2], dir, Transport::Importance),
     };
     if f == Rgb::ZERO {

@@ -46,6 +46,9 @@ pub fn schlick(cos_i: f32, eta_i: f32, eta_t: f32) -> f32 {
 #[must_use]
 pub fn conductor(cos_i: f32, eta: f32, k: f32) -> f32 {
     let c = f64::from(cos_i.clamp(0.0, 1.0));
+    if c == 0.0 {
+        return 1.0;
+    }
     let (eta, k) = (f64::from(eta), f64::from(k));
     let (c2, s2) = (c * c, 1.0 - c * c);
     let t0 = eta * eta - k * k - s2;

@@ -35,6 +35,7 @@ struct Local {
     wo: Vec3,
     wi: Vec3,
     etap: f32,
+    reflect: bool,
 }
 
 impl RoughDielectric {
@@ -52,7 +53,7 @@ impl RoughDielectric {
         } else {
             1.0 / self.ior
         };
-        Some(Local { wo, wi, etap })
+        Some(Local { wo, wi, etap, reflect })
     }
 
     /// The generalised half vector of a pair, on the front side, or
@@ -81,10 +82,10 @@ impl RoughDielectric {
         // side; taken from the outside one (no total internal reflection
         // there), f keeps its reciprocity to rounding even where 1 - F is
         // small.
-        let outside = if l.etap == 1.0 || l.wo.z > 0.0 { l.wo } else { l.wi };
+        let outside = if l.reflect || l.wo.z > 0.0 { l.wo } else { l.wi };
         let f = self.fresnel(outside, m);
         let (d, g) = (self.dist.d(m), self.dist.g(l.wo, l.wi));
-        if l.etap == 1.0 {
+        if l.reflect {
             return Rgb::splat(d * g * f / (4.0 * l.wo.z.abs() * l.wi.z.abs()));
         }
         let denom = (l.wi.dot(m) + l.wo.dot(m) / l.etap).powi(2) * l.wi.z.abs() * l.wo.z.abs();
@@ -99,7 +100,7 @@ impl RoughDielectric {
         let Some(m) = Self::half(&l) else { return 0.0 };
         let r = self.fresnel(l.wo, m);
         let pm = self.dist.pdf_visible(l.wo, m);
-        if l.etap == 1.0 {
+        if l.reflect {
             pm / (4.0 * l.wo.dot(m).abs()) * r
         } else {
             let denom = (l.wi.dot(m) + l.wo.dot(m) / l.etap).powi(2);

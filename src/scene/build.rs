@@ -681,7 +681,9 @@ fn material_list(ctx: &Ctx, descs: &BTreeMap<String, MaterialDesc>, dir: &Path) 
                         &[],
                     )?;
                     let roughness = ctx.finite(&at("roughness"), *roughness)?;
-                    if roughness == 0.0 {
+                    // At index 1 the interface bends nothing: pbrt-v4 too
+                    // takes it as smooth glass, which light passes straight.
+                    if roughness == 0.0 || ior == 1.0 {
                         Material::Dielectric(Dielectric { ior, tint, fresnel })
                     } else {
                         if !(1e-3..=1.0).contains(&roughness) {
@@ -952,19 +954,25 @@ fn environment_light(
     if (to_world.transpose() * to_world - Mat3::IDENTITY).to_cols_array().iter().any(|e| e.abs() > 1e-3) {
         return Err(ctx.err(&at("transform"), "must be a rotation or a mirror (it would stretch the map's directions)"));
     }
-    let scale = ctx.color(&at("scale"), scale)?;
+    let mut scale = ctx.color(&at("scale"), scale)?;
     for p in &mut image.pixels {
-        *p = p.max(crate::color::Rgb::ZERO) * scale;
+        *p = p.max(crate::color::Rgb::ZERO);
     }
+    // The illuminance is the image's own (before `scale`), as pbrt-v4
+    // measures it: the two multiply.
     if let Some(e) = illuminance {
         let e = ctx.positive(&at("illuminance"), e)?;
         let up = environment::upper_illuminance(&image, layout);
         if up <= 0.0 {
             return Err(ctx.err(&at("illuminance"), "the map's upper half is black: no scale reaches it"));
         }
-        for p in &mut image.pixels {
-            *p *= e / up;
-        }
+        scale *= e / up;
+    }
+    for p in &mut image.pixels {
+        *p *= scale;
+    }
+    if image.pixels.iter().any(|p| !p.is_finite()) {
+        return Err(ctx.err(&at("scale"), "the scaled map has radiance too large to represent"));
     }
     let map = EnvironmentMap::new(image, layout, to_world)
         .map_err(|e| ctx.err(&at("file"), format!("{}: {e}", path.display())))?;

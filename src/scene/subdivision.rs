@@ -16,7 +16,7 @@ use std::collections::HashMap;
 pub const MAX_LEVELS: u32 = 8;
 
 /// The most triangles a subdivided mesh may reach.
-const MAX_TRIANGLES: usize = 1 << 27;
+const MAX_TRIANGLES: usize = 1 << 24;
 
 /// `parts` (positions and triangles; its normals and texture coordinates
 /// are dropped) refined

@@ -21,7 +21,7 @@ use crate::scene::desc::{
 };
 use crate::scene::mesh::MeshParts;
 use crate::scene::subdivision::{MAX_LEVELS, loop_subdivide};
-use glam::{DMat4, DVec3};
+use glam::{DMat3, DMat4, DVec3};
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
@@ -819,12 +819,14 @@ impl Converter {
                 // lobe of F_c + (1 - F_c)^2 F0, as rough as the rougher of
                 // the two.
                 let (n, k) = self.conductor_index(p, "conductor.")?;
+                let eta = self.eta(p, "interface.eta")?;
+                // The metal lies under the coat: its index relative to it.
+                let (n, k) = (n / eta, k / eta);
                 let f0 = DVec3::new(
                     spectrum::conductor_f0(n.x, k.x),
                     spectrum::conductor_f0(n.y, k.y),
                     spectrum::conductor_f0(n.z, k.z),
                 );
-                let eta = self.eta(p, "interface.eta")?;
                 let fc = ((eta - 1.0) / (eta + 1.0)).powi(2);
                 let specular = DVec3::splat(fc) + (1.0 - fc) * (1.0 - fc) * f0;
                 let a = self.alpha(p, "interface.")?.unwrap_or(0.0).max(self.alpha(p, "conductor.")?.unwrap_or(0.0));
@@ -903,13 +905,14 @@ impl Converter {
     /// copper by default), or from `{prefix}reflectance` as pbrt-v4 makes
     /// one (eta 1 and the k that reflects it at normal incidence).
     fn conductor_index(&mut self, p: &Params, prefix: &str) -> Result<(DVec3, DVec3)> {
-        if p.has(&format!("{prefix}reflectance")) {
+        // coatedconductor names its metal's reflectance plainly.
+        let reflectance =
+            if prefix == "conductor." { "reflectance".to_string() } else { format!("{prefix}reflectance") };
+        if p.has(&reflectance) {
             if p.has(&format!("{prefix}eta")) || p.has(&format!("{prefix}k")) {
-                return Err(p
-                    .loc
-                    .err(format!("{}: \"{prefix}reflectance\" with \"{prefix}eta\" or \"{prefix}k\"", p.what)));
+                return Err(p.loc.err(format!("{}: \"{reflectance}\" with \"{prefix}eta\" or \"{prefix}k\"", p.what)));
             }
-            let r = self.reflectance(p, &format!("{prefix}reflectance"), DVec3::ONE)?;
+            let r = self.reflectance(p, &reflectance, DVec3::ONE)?;
             let r = r.clamp(DVec3::ZERO, DVec3::splat(0.9999));
             return Ok((DVec3::ONE, (r / (DVec3::ONE - r)).map(f64::sqrt) * 2.0));
         }
@@ -1243,7 +1246,11 @@ impl Converter {
                         file: self.file_ref(&d.loc, &file),
                         layout: "equal-area".into(),
                         scale: [scale as f32; 3],
-                        illuminance: (e > 0.0).then_some(e as f32),
+                        // pbrt-v4 measures a map's illuminance with 2 pi / N
+                        // of solid angle a pixel where 4 pi / N is each
+                        // one's: its maps come out at twice the illuminance
+                        // asked for, which is what is asked for here.
+                        illuminance: (e > 0.0).then_some(2.0 * e as f32),
                         rotate: None,
                         transform: Some(matrix_rows(&m)),
                     });
@@ -1381,6 +1388,24 @@ impl Converter {
                 if flip && state.area.as_ref().is_some_and(|a| !a.two_sided) {
                     let msg = "Shape \"sphere\": an emitter facing inward (it emits outward here)".into();
                     self.unsupported(&d.loc, "inward sphere", msg)?;
+                }
+                // A sphere here has no frame of its own: texture
+                // coordinates and normal-map tangents go about the world's z.
+                let turned = (DMat3::from_mat4(m) / s - DMat3::IDENTITY).to_cols_array().iter().any(|x| x.abs() > 1e-6);
+                let textured = matches!(
+                    self.materials.get(&material),
+                    Some(
+                        MaterialDesc::Diffuse { texture: Some(_), .. }
+                            | MaterialDesc::CookTorrance { texture: Some(_), .. }
+                    )
+                ) || self.material_normal_maps.contains_key(&material);
+                if turned && textured {
+                    self.approximate(
+                        "turned sphere",
+                        &d.loc,
+                        "Shape \"sphere\": its rotation is not applied to its texture (coordinates about the world's z)"
+                            .into(),
+                    );
                 }
                 let emission = self.emission(state, &[4.0 * std::f64::consts::PI * r * r]);
                 let c = m.transform_point3(DVec3::ZERO);

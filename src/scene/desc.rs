@@ -464,6 +464,24 @@ pub struct TextureDesc {
     pub invert: bool,
 }
 
+impl TextureDesc {
+    /// The image `file` with every other key at its default.
+    #[must_use]
+    pub fn of_file(file: String) -> Self {
+        TextureDesc {
+            file,
+            scale: white(),
+            uscale: 1.0,
+            vscale: 1.0,
+            udelta: 0.0,
+            vdelta: 0.0,
+            wrap: repeat(),
+            encoding: srgb(),
+            invert: false,
+        }
+    }
+}
+
 fn repeat() -> String {
     "repeat".into()
 }

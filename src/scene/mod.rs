@@ -87,7 +87,8 @@ pub struct Hit {
     /// Primitive slot (for spawning rays that leave it).
     pub prim: u32,
     /// Texture coordinates: a quad's (s, t) along its edges, a sphere's
-    /// (phi / 2 pi, 1 - theta / pi) about +z, a mesh's interpolated.
+    /// (phi / 2 pi, 1 - theta / pi) about +z, a mesh's interpolated; zero
+    /// on a shape with no texture or normal map, where nothing reads them.
     pub uv: Vec2,
 }
 
@@ -196,29 +197,51 @@ impl Scene {
         let h = self.accel.intersect(ray)?;
         let (shape, index) = self.accel.owner(h.prim);
         let p = ray.at(h.t);
-        let (ng, n, uv, dpdu) = match &self.geometry[shape as usize] {
+        let geometry = &self.geometry[shape as usize];
+        let (ng, n) = match geometry {
             Geometry::Sphere(s) => {
                 // Normalised: a hit point a few ulps off the surface would
                 // otherwise give a normal shorter than 1, a reflection that
                 // is not unit length, and an error that grows bounce by bounce.
                 let n = ((p - s.center) / s.radius).normalize();
-                let phi = n.y.atan2(n.x).rem_euclid(2.0 * std::f32::consts::PI);
-                let uv = Vec2::new(
-                    phi / (2.0 * std::f32::consts::PI),
-                    1.0 - n.z.clamp(-1.0, 1.0).acos() / std::f32::consts::PI,
-                );
-                (n, n, uv, Vec3::new(-n.y, n.x, 0.0).try_normalize())
+                (n, n)
             }
-            Geometry::Quad(q) => (q.normal, q.normal, h.uv, q.u.try_normalize()),
+            Geometry::Quad(q) => (q.normal, q.normal),
             Geometry::Mesh(m) => {
                 let ng = m.triangle(index as usize).cross().normalize();
                 // Keep the shading normal on the geometric front side.
                 let ns =
                     m.shading_normal(index as usize, h.uv).map_or(ng, |ns| if ns.dot(ng) < 0.0 { -ns } else { ns });
-                (ng, ns, m.texture_uv(index as usize, h.uv), m.dpdu(index as usize))
+                (ng, ns)
             }
         };
-        let n = match self.shapes[shape as usize].normal_map {
+        // Texture coordinates and tangents only where a texture reads
+        // them (most hits need neither).
+        let s = &self.shapes[shape as usize];
+        if s.normal_map.is_none() && self.material_textures[s.material as usize].is_none() {
+            return Some(Hit {
+                t: h.t,
+                p,
+                shading: Shading { n, ng },
+                front: ray.dir.dot(ng) < 0.0,
+                shape,
+                prim: h.prim,
+                uv: Vec2::ZERO,
+            });
+        }
+        let (uv, dpdu) = match geometry {
+            Geometry::Sphere(_) => {
+                let phi = n.y.atan2(n.x).rem_euclid(2.0 * std::f32::consts::PI);
+                let uv = Vec2::new(
+                    phi / (2.0 * std::f32::consts::PI),
+                    1.0 - n.z.clamp(-1.0, 1.0).acos() / std::f32::consts::PI,
+                );
+                (uv, Vec3::new(-n.y, n.x, 0.0).try_normalize())
+            }
+            Geometry::Quad(q) => (h.uv, q.u.try_normalize()),
+            Geometry::Mesh(m) => (m.texture_uv(index as usize, h.uv), m.dpdu(index as usize)),
+        };
+        let n = match s.normal_map {
             Some(t) => self.normal_mapped(&self.textures[t as usize], n, ng, uv, dpdu),
             None => n,
         };

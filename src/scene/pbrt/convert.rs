@@ -755,17 +755,8 @@ impl Converter {
         let normal_map = match p.string("normalmap", "")? {
             file if file.is_empty() => None,
             file => {
-                let desc = TextureDesc {
-                    file: self.file_ref(&p.loc, &file),
-                    scale: [1.0; 3],
-                    uscale: 1.0,
-                    vscale: 1.0,
-                    udelta: 0.0,
-                    vdelta: 0.0,
-                    wrap: "repeat".into(),
-                    encoding: "linear".into(),
-                    invert: false,
-                };
+                let desc =
+                    TextureDesc { encoding: "linear".into(), ..TextureDesc::of_file(self.file_ref(&p.loc, &file)) };
                 let key = format!("normalmap {file}");
                 self.add_texture(key.clone(), desc);
                 self.image_textures.get(&key).cloned()
